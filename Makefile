@@ -1,0 +1,46 @@
+# Every target creates .venv and installs what it needs when missing.
+PY      ?= python3.11
+VENV    := .venv
+BIN     := $(VENV)/bin
+STAMP   := $(VENV)/.installed
+DEVSTAMP:= $(VENV)/.installed-dev
+
+.PHONY: run test bench app lint clean
+
+$(BIN)/python:
+	@command -v $(PY) >/dev/null 2>&1 || { echo "error: $(PY) not found; install Python 3.11 or run 'make PY=python3 ...'"; exit 1; }
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/pip install -q -e .
+	@touch $@
+
+$(DEVSTAMP): pyproject.toml $(STAMP)
+	$(BIN)/pip install -q -e '.[dev]'
+	@touch $@
+
+# Install, then rebuild the data with DVC (ingest of data/raw), then print a summary.
+run: $(STAMP)
+	@if ! ls data/raw/*/take.yaml >/dev/null 2>&1; then \
+	  echo "data/raw holds no take folders yet: add captures with 'ringside compose' or your own take folders (see README)."; \
+	  echo "The synthetic default data arrives with the generator (issue #3)."; \
+	else \
+	  PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc repro && \
+	  $(BIN)/python -c "import json; r=json.load(open('data/interim/ingest_report.json')); print(f\"takes: {r['takes_read']}, frame rows: {r['frames']}, warnings: {len(r['warnings'])}, failed: {len(r['failed'])}\"); [print('  failed', f['take'], '-', f['error']) for f in r['failed']]"; \
+	fi
+
+test: $(DEVSTAMP)
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m pytest -q
+
+lint: $(DEVSTAMP)
+	$(BIN)/ruff check pipeline planner annotate_app tests bench
+
+bench: $(DEVSTAMP)
+	$(BIN)/python -m bench.run
+
+app: $(STAMP)
+	@echo "The annotation app is not there yet (issue #6); 'make app' will start it with streamlit."
+
+clean:
+	rm -rf $(VENV) data/interim data/curated data/bouts .pytest_cache

@@ -1,0 +1,36 @@
+"""One explicit pyarrow schema per table, with ``schema_version`` in its metadata.
+
+Times are seconds, lengths metres, angles degrees, frames 0-based.
+"""
+
+from __future__ import annotations
+
+import pyarrow as pa
+
+from pipeline.skeleton import CANONICAL_JOINTS
+
+SCHEMA_VERSION = "1"
+
+FRAMES_SCHEMA = pa.schema(
+    [
+        pa.field("take_id", pa.string(), nullable=False),
+        pa.field("fighter", pa.string(), nullable=False),
+        pa.field("frame", pa.int32(), nullable=False),
+        pa.field("t", pa.float64(), nullable=False),
+        pa.field("root_x", pa.float64(), nullable=False),
+        pa.field("root_z", pa.float64(), nullable=False),
+        pa.field("root_yaw", pa.float64(), nullable=False),
+    ]
+    + [pa.field(f"{j}_{axis}", pa.float64(), nullable=False)
+       for j in CANONICAL_JOINTS for axis in "xyz"],
+    metadata={"schema_version": SCHEMA_VERSION, "table": "frames"},
+)
+
+
+def check_columns(table: pa.Table, schema: pa.Schema, source: str) -> None:
+    """Raise ValueError naming ``source`` and the missing columns when ``table`` lacks any."""
+    missing = [f.name for f in schema if f.name not in table.column_names]
+    if missing:
+        raise ValueError(f"{source}: missing column(s) {', '.join(missing)}; expected the "
+                         f"{schema.metadata[b'table'].decode()} table of schema version "
+                         f"{SCHEMA_VERSION}")

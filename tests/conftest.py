@@ -1,0 +1,17 @@
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "data"
+REAL = SHARED / "real"
+REFERENCE = SHARED / "reference"
+REAL_FILES = ["Boxing_Toes", "dataset-1_punch_normal_001", "dataset-1_kick_normal_001"]
+
+
+@pytest.fixture(scope="session")
+def real_dir() -> Path:
+    if not REAL.is_dir():
+        pytest.fail(f"the real captures are expected in {REAL} (shared/data beside the repo)")
+    return REAL
