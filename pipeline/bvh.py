@@ -122,7 +122,7 @@ class Motion:
         x, y, z = self._translation_rows(joint, self.frames.T)
         return np.stack(np.broadcast_arrays(x, y, z, np.zeros(self.n_frames))[:3], axis=1)
 
-    def _translation_rows(self, joint: int, rows: np.ndarray) -> list:
+    def _translation_rows(self, joint: int, rows: np.ndarray | _ChannelRows) -> list:
         """Local translation as three items, each a float (OFFSET) or an (F,) channel row."""
         out: list = [float(v) for v in self.offsets[joint]]
         start = self.channel_offsets[joint]
@@ -134,7 +134,7 @@ class Motion:
     def positions(self) -> np.ndarray:
         """World positions (F, J, 3) of every joint at every frame, in the file's units."""
         n_f, n_j = self.n_frames, self.n_joints
-        rows = np.ascontiguousarray(self.frames.T)  # one contiguous row per channel
+        rows = _ChannelRows(self.frames)
         has_children = np.bincount(self.parents[self.parents >= 0], minlength=n_j) > 0
         # Positions are built as (J, 3, F) so every operation runs on contiguous rows.
         out = np.empty((n_j, 3, n_f), dtype=np.float64)
@@ -157,7 +157,8 @@ class Motion:
                     rot[j] = local_q if local_q is not None else _identity(n_f)
                 else:
                     rot[j] = parent_q if local_q is None else _multiply(parent_q, local_q)
-        return np.ascontiguousarray(out.transpose(2, 0, 1))
+        # A transposed view, not a copy: (F, J, 3) indexing without doubling peak memory.
+        return out.transpose(2, 0, 1)
 
     def select_frames(self, index: slice | np.ndarray) -> Motion:
         """A copy holding only the given frames (skeleton shared by value)."""
@@ -228,6 +229,17 @@ def _intrinsic_quaternions(axes: Sequence[int], angles_deg: np.ndarray) -> _Quat
 
 
 # ----------------------------------------------------------------------------- reading
+
+
+class _ChannelRows:
+    """Channel columns of ``frames`` as contiguous rows, copied one joint's worth at a time
+    (a whole transposed copy would add the size of ``frames`` to peak memory)."""
+
+    def __init__(self, frames: np.ndarray) -> None:
+        self.frames = frames
+
+    def __getitem__(self, cols: int | list[int]) -> np.ndarray:
+        return np.ascontiguousarray(self.frames[:, cols].T)
 
 
 class _Tokens:
@@ -530,6 +542,7 @@ def _parse_motion_block(source: str, body: memoryview, n_channels: int, first_li
 
 
 _WHITESPACE = frozenset(b" \t\r\n\x0b\x0c")
+_SLICE_BYTES = 4 << 20
 
 
 def _content_end(body: memoryview, end: int) -> int:
@@ -559,27 +572,41 @@ def _read_uniform_lines(body: memoryview, n_channels: int) -> np.ndarray | None:
     names = [f"f{k}" for k in range(len(fields))]
     types = {n: (pa.float64() if f.strip() else pa.null()) for n, f in zip(names, fields,
                                                                              strict=True)}
-    try:
-        table = pcsv.read_csv(
-            pa.py_buffer(body),
-            read_options=pcsv.ReadOptions(column_names=names, use_threads=True),
-            parse_options=pcsv.ParseOptions(delimiter=delimiter.decode(), quote_char=False,
-                                            double_quote=False, escape_char=False,
-                                            ignore_empty_lines=True),
-            convert_options=pcsv.ConvertOptions(column_types=types, null_values=[""],
-                                                 strings_can_be_null=False,
-                                                 quoted_strings_can_be_null=False,
-                                                 include_columns=names),
-        )
-    except (pa.ArrowInvalid, pa.ArrowTypeError, ValueError):
-        return None
-    frames = np.empty((table.num_rows, n_channels), dtype=np.float64)
-    for out_col, k in enumerate(values):
-        column = table.column(k)
-        if column.null_count:
+    options = (
+        pcsv.ReadOptions(column_names=names, use_threads=True),
+        pcsv.ParseOptions(delimiter=delimiter.decode(), quote_char=False, double_quote=False,
+                          escape_char=False, ignore_empty_lines=True),
+        pcsv.ConvertOptions(column_types=types, null_values=[""], strings_can_be_null=False,
+                            quoted_strings_can_be_null=False),
+    )
+    # Slices of a few MB bound the parser's working memory; rows land in one preallocated array.
+    frames = np.empty((0, n_channels))
+    rows = 0
+    pos, end = 0, len(body)
+    while pos < end:
+        cut = min(pos + _SLICE_BYTES, end)
+        if cut < end:
+            nl = bytes(body[cut: cut + (1 << 16)]).find(b"\n")
+            cut = end if nl < 0 else cut + nl + 1
+        try:
+            table = pcsv.read_csv(pa.py_buffer(body[pos:cut]), *options)
+        except (pa.ArrowInvalid, pa.ArrowTypeError, ValueError):
             return None
-        frames[:, out_col] = column.to_numpy()
-    return frames
+        n = table.num_rows
+        if rows + n > frames.shape[0]:
+            # Estimate the total from the bytes per line seen so far (+10%), grow if short.
+            estimate = int((rows + n) * end / cut * 1.1) + 16
+            grown = np.empty((max(estimate, rows + n), n_channels))
+            grown[:rows] = frames[:rows]
+            frames = grown
+        for out_col, k in enumerate(values):
+            column = table.column(k)
+            if column.null_count:
+                return None
+            frames[rows:rows + n, out_col] = column.to_numpy()
+        rows += n
+        pos = cut
+    return frames[:rows]
 
 
 def _line_of_row(body: bytes, row: int, first_line: int) -> int:

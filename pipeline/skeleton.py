@@ -8,6 +8,7 @@ is the clavicle in CMU and Mixamo rigs but the upper arm in others).
 
 from __future__ import annotations
 
+import os
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -70,11 +71,22 @@ def split_name(name: str) -> tuple[Side, str]:
     return side, re.sub(r"[\s_.\-]", "", bare).lower()
 
 
+def _performer_prefix(joint_names: Sequence[str]) -> str:
+    """A prefix every joint shares up to a separator (``A_``, ``fighter2.``), e.g. when one
+    file holds two performers whose joints are told apart by a prefix."""
+    if len(joint_names) < 2:
+        return ""
+    prefix = os.path.commonprefix(list(joint_names))
+    cut = max(prefix.rfind(c) for c in ":_.- ")
+    return prefix[: cut + 1] if cut >= 0 else ""
+
+
 def auto_joint_map(joint_names: Sequence[str]) -> dict[str, str]:
     """Best guess of canonical joint -> rig joint name; canonical joints not found are absent."""
     by_key: dict[tuple[str, str], str] = {}
+    cut = len(_performer_prefix(joint_names))
     for name in joint_names:
-        by_key.setdefault(split_name(name), name)
+        by_key.setdefault(split_name(name[cut:]), name)
     mapping: dict[str, str] = {}
     for canon in CANONICAL_JOINTS:
         side, base = (canon[0], canon[2:]) if canon[1] == "_" else ("", canon)

@@ -1,0 +1,134 @@
+"""`make bench`: speed figures, each a ratio against a baseline measured in the same run.
+
+Writes bench/results.json and prints a table. Every figure is the median of several runs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+from bench.fixtures import SHARED_REAL, long_boxing_file
+from pipeline.bvh import BVHWarning, read_bvh
+
+RESULTS = Path(__file__).resolve().parent / "results.json"
+console = Console()
+
+
+def median_time(fn: Callable[[], object], runs: int) -> tuple[float, list[float]]:
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), times
+
+
+def ours(path: Path) -> np.ndarray:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BVHWarning)
+        return read_bvh(path).positions()
+
+
+def pybvh_positions(path: Path) -> np.ndarray:
+    import pybvh
+
+    return pybvh.read_bvh_file(path).joint_positions()
+
+
+def bvhio_positions(path: Path) -> np.ndarray:
+    import bvhio
+
+    root = bvhio.readAsHierarchy(str(path))
+    joints = [j for j, _, _ in root.layout()]
+    out = np.empty((len(root.Keyframes), len(joints), 3))
+    for f in range(out.shape[0]):
+        root.loadPose(f)
+        out[f] = [tuple(j.PositionWorld) for j in joints]
+    return out
+
+
+_PEAK_SCRIPT = """
+import resource, sys, warnings
+import numpy as np
+from pipeline.bvh import read_bvh
+def rss_kb():
+    for line in open('/proc/self/status'):
+        if line.startswith('VmRSS:'):
+            return int(line.split()[1])
+warnings.simplefilter('ignore')
+base = rss_kb()
+p = read_bvh(sys.argv[1]).positions()
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(max(peak - base, 0) * 1024, p.nbytes)
+"""
+
+
+def peak_memory(path: Path) -> tuple[int, int]:
+    """Peak resident memory added by read + positions, measured in a fresh process."""
+    root = Path(__file__).resolve().parents[1]
+    out = subprocess.run([sys.executable, "-c", _PEAK_SCRIPT, str(path)], check=True,
+                         capture_output=True, text=True, cwd=root).stdout.split()
+    return int(out[0]), int(out[1])
+
+
+def bench_bvh(runs: int) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        long_file = long_boxing_file(Path(tmp) / "boxing_x10.bvh")
+        ours(long_file)  # warm imports and thread pools before timing
+        t_ours, _ = median_time(lambda: ours(long_file), runs)
+        t_pybvh, _ = median_time(lambda: pybvh_positions(long_file), max(3, runs // 2))
+        assert np.allclose(ours(long_file), pybvh_positions(long_file), atol=1e-6)
+        peak, pos_bytes = peak_memory(long_file)
+        size = long_file.stat().st_size
+        frames = read_bvh(long_file).n_frames
+    boxing = SHARED_REAL / "Boxing_Toes.bvh"
+    t_small, _ = median_time(lambda: ours(boxing), runs)
+    t_bvhio, _ = median_time(lambda: bvhio_positions(boxing), 3)
+    limit = 3 * pos_bytes + size
+    return {
+        "long_file_frames": frames,
+        "ours_long_s": round(t_ours, 4),
+        "pybvh_long_s": round(t_pybvh, 4),
+        "speedup_vs_pybvh": round(t_pybvh / t_ours, 2),
+        "speedup_vs_pybvh_goal": 3.0,
+        "ours_boxing_s": round(t_small, 4),
+        "bvhio_boxing_s": round(t_bvhio, 4),
+        "speedup_vs_bvhio": round(t_bvhio / t_small, 1),
+        "speedup_vs_bvhio_goal": 50.0,
+        "peak_memory_mb": round(peak / 2**20, 1),
+        "peak_memory_limit_mb": round(limit / 2**20, 1),
+        "peak_memory_share_of_limit": round(peak / limit, 3),
+    }
+
+
+def main() -> None:
+    runs = int(os.environ.get("BENCH_RUNS", "7"))
+    results: dict = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0]},
+                     "runs": runs}
+    with console.status("BVH read + positions"):
+        results["bvh"] = bench_bvh(runs)
+    RESULTS.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
+    table = Table(title="Ringside bench (medians)")
+    table.add_column("figure")
+    table.add_column("value", justify="right")
+    for key, value in results["bvh"].items():
+        table.add_row(f"bvh.{key}", str(value))
+    console.print(table)
+    console.print(f"written to {RESULTS}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,37 @@
+"""The ringside console script: subcommands work, and bad input is one line and exit 1."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+from typer.testing import CliRunner
+
+from pipeline.cli import app
+
+runner = CliRunner()
+
+
+def test_compose_then_ingest(real_dir, tmp_path):
+    raw, interim = tmp_path / "raw", tmp_path / "interim"
+    result = runner.invoke(app, ["compose", "--a", str(real_dir / "dataset-1_kick_normal_001.bvh"),
+                                 "--b", str(real_dir / "dataset-1_punch_normal_001.bvh"),
+                                 "--out", str(raw / "t1")])
+    assert result.exit_code == 0, result.output
+    result = runner.invoke(app, ["ingest", "--raw", str(raw), "--out", str(interim),
+                                 "--params", str(tmp_path / "none.yaml")])
+    assert result.exit_code == 0, result.output
+    assert (interim / "frames" / "t1.parquet").exists()
+
+
+def test_bad_input_is_one_line_and_exit_1(tmp_path):
+    bad = tmp_path / "bad.bvh"
+    bad.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n")
+    proc = subprocess.run([sys.executable, "-m", "pipeline.cli", "compose", "--a", str(bad),
+                           "--b", str(bad), "--out", str(tmp_path / "t")],
+                          capture_output=True, text=True, env={"COLUMNS": "400", "PATH": ""})
+    assert proc.returncode == 1
+    lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, proc.stderr
+    assert "error:" in lines[0] and "line 4" in lines[0] and "OFFSET" in lines[0]
+    assert "Traceback" not in proc.stderr
