@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
-SHARED_REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
+SHARED_REAL = Path(os.environ.get("RINGSIDE_SHARED_DATA",
+                                  Path(__file__).resolve().parents[2] / "shared" / "data")) / "real"
 
 
 def long_boxing_file(out: Path, repeats: int = 10) -> Path:
