@@ -60,26 +60,28 @@ def bvhio_positions(path: Path) -> np.ndarray:
     return out
 
 
+# VmHWM, not ru_maxrss: Linux carries ru_maxrss over from the forking parent across exec.
 _PEAK_SCRIPT = """
-import resource, sys, warnings
-import numpy as np
+import sys, warnings
 from pipeline.bvh import read_bvh
-def rss_kb():
+def status_kb(key):
     for line in open('/proc/self/status'):
-        if line.startswith('VmRSS:'):
+        if line.startswith(key):
             return int(line.split()[1])
 warnings.simplefilter('ignore')
-base = rss_kb()
+read_bvh(sys.argv[2]).positions()  # load the libraries' code pages before the baseline
+base = status_kb('VmRSS:')
 p = read_bvh(sys.argv[1]).positions()
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(max(peak - base, 0) * 1024, p.nbytes)
+print(max(status_kb('VmHWM:') - base, 0) * 1024, p.nbytes)
 """
 
 
 def peak_memory(path: Path) -> tuple[int, int]:
-    """Peak resident memory added by read + positions, measured in a fresh process."""
+    """Peak resident memory added by read + positions of ``path``, in a fresh process that
+    first reads a small file, so library code paged in on first use is not counted."""
     root = Path(__file__).resolve().parents[1]
-    out = subprocess.run([sys.executable, "-c", _PEAK_SCRIPT, str(path)], check=True,
+    warm = SHARED_REAL / "dataset-1_punch_normal_001.bvh"
+    out = subprocess.run([sys.executable, "-c", _PEAK_SCRIPT, str(path), str(warm)], check=True,
                          capture_output=True, text=True, cwd=root).stdout.split()
     return int(out[0]), int(out[1])
 
@@ -91,7 +93,8 @@ def bench_bvh(runs: int) -> dict:
         t_ours, _ = median_time(lambda: ours(long_file), runs)
         t_pybvh, _ = median_time(lambda: pybvh_positions(long_file), max(3, runs // 2))
         assert np.allclose(ours(long_file), pybvh_positions(long_file), atol=1e-6)
-        peak, pos_bytes = peak_memory(long_file)
+        peaks = [peak_memory(long_file) for _ in range(5)]
+        peak, pos_bytes = int(statistics.median(p for p, _ in peaks)), peaks[0][1]
         size = long_file.stat().st_size
         frames = read_bvh(long_file).n_frames
     boxing = SHARED_REAL / "Boxing_Toes.bvh"
@@ -109,6 +112,7 @@ def bench_bvh(runs: int) -> dict:
         "speedup_vs_bvhio": round(t_bvhio / t_small, 1),
         "speedup_vs_bvhio_goal": 50.0,
         "peak_memory_mb": round(peak / 2**20, 1),
+        "peak_memory_runs_mb": [round(p / 2**20, 1) for p, _ in peaks],
         "peak_memory_limit_mb": round(limit / 2**20, 1),
         "peak_memory_share_of_limit": round(peak / limit, 3),
     }

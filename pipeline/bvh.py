@@ -18,7 +18,7 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal, TypeAlias
+from typing import IO, Literal, TypeAlias
 
 import numpy as np
 import pyarrow as pa
@@ -135,7 +135,8 @@ class Motion:
         """World positions (F, J, 3) of every joint at every frame, in the file's units."""
         n_f, n_j = self.n_frames, self.n_joints
         rows = _ChannelRows(self.frames)
-        has_children = np.bincount(self.parents[self.parents >= 0], minlength=n_j) > 0
+        children_left = np.bincount(self.parents[self.parents >= 0], minlength=n_j)
+        has_children = children_left > 0
         # Positions are built as (J, 3, F) so every operation runs on contiguous rows.
         out = np.empty((n_j, 3, n_f), dtype=np.float64)
         rot: dict[int, _Quat] = {}
@@ -147,6 +148,9 @@ class Motion:
                 out[j] = np.array(np.broadcast_arrays(*t, np.zeros(n_f))[:3])
             else:
                 parent_q = rot[p]
+                children_left[p] -= 1
+                if children_left[p] == 0:
+                    del rot[p]  # keep global rotations only while children still need them
                 r = _rotate(parent_q, t[0], t[1], t[2])
                 for axis in range(3):
                     np.add(out[p, axis], r[axis], out=out[j, axis])
@@ -386,41 +390,79 @@ def _decode(path: str, raw: bytes) -> str:
         return raw.decode("latin-1")
 
 
+class _ByteSource:
+    """Random access to the bytes of a file (read slice by slice) or of an in-memory buffer.
+
+    Reading the motion block slice by slice from disk keeps peak memory near the size of the
+    frames array instead of the file plus the frames.
+    """
+
+    def __init__(self, data: bytes | None = None, fh: IO[bytes] | None = None) -> None:
+        self._data = data
+        self._fh = fh
+        self.size = len(data) if data is not None else os.fstat(fh.fileno()).st_size  # type: ignore[union-attr]
+
+    def read(self, pos: int, n: int) -> bytes:
+        if self._data is not None:
+            return self._data[pos:pos + n]
+        assert self._fh is not None
+        self._fh.seek(pos)
+        return self._fh.read(n)
+
+
 def read_bvh(path: str | os.PathLike[str]) -> Motion:
     """Read a BVH file into a :class:`Motion`. Raises :class:`BVHError` on bad input."""
     path_s = str(path)
     try:
-        raw = Path(path).read_bytes()
+        with open(path, "rb") as fh:
+            return _parse(_ByteSource(fh=fh), path_s)
     except OSError as exc:
-        raise BVHError(f"{path_s}: cannot read the file ({exc.strerror})") from None
-    return parse_bvh(raw, source=path_s)
+        raise BVHError(f"{path_s}: cannot read the file ({exc.strerror or exc})") from None
 
 
 def parse_bvh(raw: bytes, source: str = "<bytes>") -> Motion:
-    """Parse BVH text (as bytes); ``source`` names it in error messages."""
-    # Locate MOTION without decoding the (large) motion block line by line.
-    head_end = _find_motion_keyword(raw)
+    """Parse BVH text held in memory; ``source`` names it in error messages."""
+    return _parse(_ByteSource(data=bytes(raw)), source)
+
+
+def _read_header(src: _ByteSource) -> tuple[bytes, int | None]:
+    """Bytes from the start through the line after 'Frame Time:' (or the whole file when no
+    MOTION line exists), and the offset of the MOTION line."""
+    buf = b""
+    step = 1 << 16
+    while True:
+        more = src.read(len(buf), step)
+        buf += more
+        head_end = _find_motion_keyword(buf)
+        at_eof = len(buf) >= src.size or not more
+        if head_end is not None:
+            pos = head_end
+            for _ in range(3):
+                nl = buf.find(b"\n", pos)
+                if nl < 0:
+                    break
+                pos = nl + 1
+            else:
+                return buf[:pos], head_end
+        if at_eof:
+            return buf, head_end
+        step *= 2
+
+
+def _parse(src: _ByteSource, source: str) -> Motion:
+    head, head_end = _read_header(src)
     if head_end is None:
-        _decode(source, raw[:1 << 16])
-        text = _decode(source, raw)
+        text = _decode(source, head)
         lines = text.splitlines()
         _parse_hierarchy(source, lines, len(lines))  # reports a cut-short hierarchy first
         raise BVHError(f"{source}: line {len(lines)}: no MOTION section after the hierarchy")
-    header = _decode(source, raw[:head_end])
-    header_lines = header.splitlines()
+    header_lines = _decode(source, head[:head_end]).splitlines()
     motion_line = len(header_lines) + 1  # 1-based line of "MOTION"
     hierarchy = _parse_hierarchy(source, header_lines, len(header_lines), motion_line)
-    # MOTION / Frames: / Frame Time: lines, located by offset so the body is never copied.
-    ends = []
-    pos = head_end
-    for _ in range(3):
-        nl = raw.find(b"\n", pos)
-        ends.append(len(raw) if nl < 0 else nl)
-        pos = len(raw) if nl < 0 else nl + 1
-    motion_kw = raw[head_end:ends[0]]
-    frames_l = raw[ends[0] + 1:ends[1]] if ends[0] < len(raw) else b""
-    time_l = raw[ends[1] + 1:ends[2]] if ends[1] < len(raw) else b""
-    body = memoryview(raw)[pos:]
+    tail_lines = head[head_end:].split(b"\n")
+    while len(tail_lines) < 4:
+        tail_lines.append(b"")
+    motion_kw, frames_l, time_l = tail_lines[:3]
     extra = motion_kw.decode("latin-1").strip()[len("MOTION"):].strip()
     if extra:
         raise BVHError(f"{source}: line {motion_line}: unexpected text after MOTION: {extra[:40]!r}")
@@ -443,7 +485,7 @@ def parse_bvh(raw: bytes, source: str = "<bytes>") -> Motion:
                        f"number of seconds, found {time_s!r}")
     n_channels = sum(len(c) for c in hierarchy["channels"])
     warn_list: list[str] = []
-    frames = _parse_motion_block(source, body, n_channels, motion_line + 3, warn_list)
+    frames = _parse_motion_block(source, src, len(head), n_channels, motion_line + 3, warn_list)
     if frames.shape[0] != declared:
         warn_list.append(
             f"{source}: header declares {declared} frames but {frames.shape[0]} complete motion "
@@ -499,43 +541,40 @@ def _parse_hierarchy(source: str, lines: list[str], n_lines: int,
     return out
 
 
-def _parse_motion_block(source: str, body: memoryview, n_channels: int, first_line: int,
-                        warn_list: list[str]) -> np.ndarray:
-    """Parse the motion lines into (F, C) float64, checking every line's value count."""
-    end = _content_end(body, len(body))
-    body = body[:end]
-    if not end:
+def _parse_motion_block(source: str, src: _ByteSource, start: int, n_channels: int,
+                        first_line: int, warn_list: list[str]) -> np.ndarray:
+    """Parse the motion lines from byte ``start`` on into (F, C) float64, checking every
+    line's value count."""
+    end, last_start = _last_line(src, start)
+    if end == start:
         return np.zeros((0, n_channels))
     # A last line cut short (an interrupted export) is dropped with a warning, not an error.
-    last_start = bytes(body[max(0, end - (1 << 16)):]).rfind(b"\n") + 1
-    if last_start:
-        last_start += max(0, end - (1 << 16))
-    last_count = len(bytes(body[last_start:]).split())
+    last_count = len(src.read(last_start, end - last_start).split())
     if last_count < n_channels:
-        line_no = first_line + bytes(body).count(b"\n")
+        line_no = first_line + _count_newlines(src, start, last_start)
         warn_list.append(f"{source}: line {line_no}: last motion line is cut short "
                          f"({last_count} of {n_channels} values); it is dropped")
-        end = _content_end(body, last_start)
-        body = body[:end]
-        if not end:
+        end, _ = _last_line(src, start, last_start)
+        if end == start:
             return np.zeros((0, n_channels))
     if n_channels == 0:
         raise BVHError(f"{source}: line {first_line}: motion values found but the hierarchy "
                        f"declares no channels")
-    frames = _read_uniform_lines(body, n_channels)
+    frames = _read_uniform_lines(src, start, end, n_channels)
     if frames is None:
+        body = src.read(start, end - start)
         try:
             # The general path: numpy's C loadtxt, for files whose lines differ in spacing.
             frames = np.loadtxt(io.BytesIO(body), dtype=np.float64, comments=None, ndmin=2)
         except ValueError:
-            _raise_motion_error(source, bytes(body), n_channels, first_line)
+            _raise_motion_error(source, body, n_channels, first_line)
             raise  # unreachable: _raise_motion_error always raises
         if frames.shape[1] != n_channels:
-            _raise_motion_error(source, bytes(body), n_channels, first_line)
+            _raise_motion_error(source, body, n_channels, first_line)
     finite = np.isfinite(frames).all(axis=1)
     if not finite.all():
         row = int(np.flatnonzero(~finite)[0])
-        line_no = _line_of_row(bytes(body), row, first_line)
+        line_no = _line_of_row(src.read(start, end - start), row, first_line)
         raise BVHError(f"{source}: line {line_no}: motion values must be finite numbers, "
                        f"found NaN or infinity")
     return frames
@@ -545,17 +584,38 @@ _WHITESPACE = frozenset(b" \t\r\n\x0b\x0c")
 _SLICE_BYTES = 4 << 20
 
 
-def _content_end(body: memoryview, end: int) -> int:
-    """End of the last non-blank line before ``end``, trailing spaces kept, newline dropped."""
-    last = end
-    while last and body[last - 1] in _WHITESPACE:
-        last -= 1
-    while last < end and body[last] not in (10, 13):
-        last += 1
-    return last
+def _count_newlines(src: _ByteSource, start: int, end: int) -> int:
+    return sum(src.read(p, min(_SLICE_BYTES, end - p)).count(b"\n")
+               for p in range(start, end, _SLICE_BYTES))
 
 
-def _read_uniform_lines(body: memoryview, n_channels: int) -> np.ndarray | None:
+def _last_line(src: _ByteSource, start: int, limit: int | None = None) -> tuple[int, int]:
+    """(end, line start) of the last non-blank line in ``[start, limit)``; ``end`` keeps
+    trailing spaces but not the newline. (start, start) when there is no such line."""
+    limit = src.size if limit is None else limit
+    window = 1 << 16
+    while True:
+        lo = max(start, limit - window)
+        tail = src.read(lo, limit - lo)
+        content = len(tail)
+        while content and tail[content - 1] in _WHITESPACE:
+            content -= 1
+        if content == 0 and lo > start:
+            window *= 4
+            continue
+        if content == 0:
+            return start, start
+        line_end = content
+        while line_end < len(tail) and tail[line_end] not in (10, 13):
+            line_end += 1
+        nl = tail.rfind(b"\n", 0, content)
+        if nl >= 0 or lo == start:
+            return lo + line_end, lo + nl + 1
+        window *= 4
+
+
+def _read_uniform_lines(src: _ByteSource, start: int, end: int,
+                        n_channels: int) -> np.ndarray | None:
     """Fast path for the usual file, whose motion lines all share the first line's spacing.
 
     pyarrow's multithreaded CSV reader parses them about twice as fast as numpy's loadtxt;
@@ -563,7 +623,7 @@ def _read_uniform_lines(body: memoryview, n_channels: int) -> np.ndarray | None:
     (a line spaced differently) fails the read. Returns None when the fast path does not
     apply, and the caller falls back to the general reader.
     """
-    first = bytes(body[: 1 << 16]).split(b"\n", 1)[0].rstrip(b"\r")
+    first = src.read(start, min(1 << 16, end - start)).split(b"\n", 1)[0].rstrip(b"\r")
     delimiter = b"\t" if b"\t" in first and b" " not in first.strip() else b" "
     fields = first.split(delimiter)
     values = [k for k, f in enumerate(fields) if f.strip()]
@@ -573,7 +633,7 @@ def _read_uniform_lines(body: memoryview, n_channels: int) -> np.ndarray | None:
     types = {n: (pa.float64() if f.strip() else pa.null()) for n, f in zip(names, fields,
                                                                              strict=True)}
     options = (
-        pcsv.ReadOptions(column_names=names, use_threads=True),
+        pcsv.ReadOptions(column_names=names, use_threads=True, block_size=1 << 20),
         pcsv.ParseOptions(delimiter=delimiter.decode(), quote_char=False, double_quote=False,
                           escape_char=False, ignore_empty_lines=True),
         pcsv.ConvertOptions(column_types=types, null_values=[""], strings_can_be_null=False,
@@ -582,20 +642,23 @@ def _read_uniform_lines(body: memoryview, n_channels: int) -> np.ndarray | None:
     # Slices of a few MB bound the parser's working memory; rows land in one preallocated array.
     frames = np.empty((0, n_channels))
     rows = 0
-    pos, end = 0, len(body)
+    pos = start
     while pos < end:
-        cut = min(pos + _SLICE_BYTES, end)
-        if cut < end:
-            nl = bytes(body[cut: cut + (1 << 16)]).find(b"\n")
-            cut = end if nl < 0 else cut + nl + 1
+        chunk = src.read(pos, min(_SLICE_BYTES, end - pos))
+        if pos + len(chunk) < end:
+            nl = chunk.rfind(b"\n")
+            if nl < 0:
+                return None  # a line longer than a slice: leave it to the general reader
+            chunk = chunk[:nl + 1]
         try:
-            table = pcsv.read_csv(pa.py_buffer(body[pos:cut]), *options)
+            table = pcsv.read_csv(pa.py_buffer(chunk), *options)
         except (pa.ArrowInvalid, pa.ArrowTypeError, ValueError):
             return None
         n = table.num_rows
         if rows + n > frames.shape[0]:
-            # Estimate the total from the bytes per line seen so far (+10%), grow if short.
-            estimate = int((rows + n) * end / cut * 1.1) + 16
+            # Estimate the total from the bytes per line seen so far (+5%), grow if short.
+            seen = pos + len(chunk) - start
+            estimate = int((rows + n) * (end - start) / seen * 1.05) + 16
             grown = np.empty((max(estimate, rows + n), n_channels))
             grown[:rows] = frames[:rows]
             frames = grown
@@ -605,7 +668,8 @@ def _read_uniform_lines(body: memoryview, n_channels: int) -> np.ndarray | None:
                 return None
             frames[rows:rows + n, out_col] = column.to_numpy()
         rows += n
-        pos = cut
+        pos += len(chunk)
+        del table, chunk
     return frames[:rows]
 
 
