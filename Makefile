@@ -20,15 +20,10 @@ $(DEVSTAMP): pyproject.toml $(STAMP)
 	$(BIN)/pip install -q -e '.[dev]'
 	@touch $@
 
-# Install, then rebuild the data with DVC (ingest of data/raw), then print a summary.
+# Install, then rebuild the default data and every stage with DVC, then print a summary.
 run: $(STAMP)
-	@if ! ls data/raw/*/take.yaml >/dev/null 2>&1; then \
-	  echo "data/raw holds no take folders yet: add captures with 'ringside compose' or your own take folders (see README)."; \
-	  echo "The synthetic default data arrives with the generator (issue #3)."; \
-	else \
-	  PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc repro && \
-	  $(BIN)/python -c "import json; r=json.load(open('data/interim/ingest_report.json')); print(f\"takes: {r['takes_read']}, frame rows: {r['frames']}, warnings: {len(r['warnings'])}, failed: {len(r['failed'])}\"); [print('  failed', f['take'], '-', f['error']) for f in r['failed']]"; \
-	fi
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc repro
+	$(BIN)/ringside summary
 
 test: $(DEVSTAMP)
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m pytest -q

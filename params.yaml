@@ -1,7 +1,9 @@
 # Every tunable number of the pipeline, grouped by stage. dvc.yaml references them key by key.
 data:
-  raw: data/raw            # take folders (take.yaml + BVH files); point at your own captures
+  raw: data/raw            # take folders; the synth stage writes the default ones here.
+                           # Point at your own captures (another folder) to ingest those.
   interim: data/interim
+  labels: data/labels
 
 ingest:
   strict: false            # true: the first bad take fails the stage instead of being reported
@@ -11,3 +13,102 @@ ingest:
 skeletons:
   example_rig:
     pelvis: Hips
+
+# The synthetic paired-sparring generator (the default data and the yardstick of every metric).
+synth:
+  seed: 20261214
+  takes: 6
+  seconds: 90
+  fps: 60
+  seed_labels_per_class: 3
+  performers:
+    A: {scale: 1.00}       # 1.78 m
+    B: {scale: 0.93}       # 1.66 m
+  duration_variation: 0.2  # every action's duration varies +-20%
+  amplitude_variation: 0.2
+  min_segment_s: 0.15
+  guard_s: [0.4, 1.3]
+  range_m: {min: 0.78, preferred: 0.92, max: 1.12}   # pelvis to pelvis
+  reach_m: {punch: 0.62, kick: 0.78}                 # distance at which a strike connects
+  max_step_in_m: 0.40
+  p_attack: 0.45
+  p_counter: 0.6
+  p_stagger: 0.35
+  heavy_attacks: [cross, rear_hook, rear_uppercut, roundhouse_kick]
+  attack_weights:
+    jab: 3.0
+    cross: 2.0
+    lead_hook: 1.2
+    rear_hook: 1.0
+    lead_uppercut: 0.8
+    rear_uppercut: 0.8
+    body_shot: 1.0
+    front_kick: 0.7
+    roundhouse_kick: 0.7
+  transition_weights:
+    guard: 3.0
+    step_forward: 0.8
+    step_backward: 0.8
+    step_left: 0.7
+    step_right: 0.7
+    circle: 0.8
+  # How long before impact each defense must start to work (later: the strike lands).
+  defense_lead_s: {slip_left: 0.07, slip_right: 0.07, parry: 0.05, high_block: 0.06,
+                   duck: 0.09, sway_back: 0.08, step_back: 0.12}
+  # Offense/defense table: per attack, each defense's share ('none' = no answer) and the
+  # delay (defense start minus attack start) as a truncated normal in [delay_min_s, delay_max_s].
+  offense_defense:
+    jab:
+      slip_left: {share: 0.25, delay_mean_s: 0.07, delay_sd_s: 0.03, delay_min_s: 0.02, delay_max_s: 0.2}
+      slip_right: {share: 0.20, delay_mean_s: 0.07, delay_sd_s: 0.03, delay_min_s: 0.02, delay_max_s: 0.2}
+      parry: {share: 0.30, delay_mean_s: 0.06, delay_sd_s: 0.025, delay_min_s: 0.02, delay_max_s: 0.2}
+      none: {share: 0.25}
+    cross:
+      slip_left: {share: 0.30, delay_mean_s: 0.09, delay_sd_s: 0.035, delay_min_s: 0.02, delay_max_s: 0.25}
+      parry: {share: 0.20, delay_mean_s: 0.08, delay_sd_s: 0.03, delay_min_s: 0.02, delay_max_s: 0.25}
+      high_block: {share: 0.25, delay_mean_s: 0.09, delay_sd_s: 0.035, delay_min_s: 0.02, delay_max_s: 0.25}
+      none: {share: 0.25}
+    lead_hook:
+      duck: {share: 0.40, delay_mean_s: 0.10, delay_sd_s: 0.04, delay_min_s: 0.02, delay_max_s: 0.3}
+      high_block: {share: 0.35, delay_mean_s: 0.11, delay_sd_s: 0.04, delay_min_s: 0.02, delay_max_s: 0.3}
+      none: {share: 0.25}
+    rear_hook:
+      duck: {share: 0.40, delay_mean_s: 0.11, delay_sd_s: 0.04, delay_min_s: 0.02, delay_max_s: 0.3}
+      high_block: {share: 0.30, delay_mean_s: 0.12, delay_sd_s: 0.04, delay_min_s: 0.02, delay_max_s: 0.3}
+      none: {share: 0.30}
+    lead_uppercut:
+      sway_back: {share: 0.55, delay_mean_s: 0.10, delay_sd_s: 0.04, delay_min_s: 0.02, delay_max_s: 0.3}
+      step_back: {share: 0.15, delay_mean_s: 0.08, delay_sd_s: 0.03, delay_min_s: 0.02, delay_max_s: 0.3}
+      none: {share: 0.30}
+    rear_uppercut:
+      sway_back: {share: 0.55, delay_mean_s: 0.11, delay_sd_s: 0.04, delay_min_s: 0.02, delay_max_s: 0.3}
+      high_block: {share: 0.15, delay_mean_s: 0.11, delay_sd_s: 0.04, delay_min_s: 0.02, delay_max_s: 0.3}
+      none: {share: 0.30}
+    body_shot:
+      step_back: {share: 0.40, delay_mean_s: 0.08, delay_sd_s: 0.03, delay_min_s: 0.02, delay_max_s: 0.3}
+      parry: {share: 0.25, delay_mean_s: 0.09, delay_sd_s: 0.035, delay_min_s: 0.02, delay_max_s: 0.3}
+      none: {share: 0.35}
+    front_kick:
+      step_back: {share: 0.55, delay_mean_s: 0.12, delay_sd_s: 0.045, delay_min_s: 0.02, delay_max_s: 0.35}
+      parry: {share: 0.20, delay_mean_s: 0.14, delay_sd_s: 0.05, delay_min_s: 0.02, delay_max_s: 0.35}
+      none: {share: 0.25}
+    roundhouse_kick:
+      high_block: {share: 0.50, delay_mean_s: 0.16, delay_sd_s: 0.05, delay_min_s: 0.02, delay_max_s: 0.4}
+      step_back: {share: 0.30, delay_mean_s: 0.15, delay_sd_s: 0.05, delay_min_s: 0.02, delay_max_s: 0.4}
+      none: {share: 0.20}
+  body:
+    crouch: 0.94             # hip-to-ankle height as a share of leg length (knees soft)
+    blade_deg: -12           # the pelvis turns this far from the opponent (orthodox stance)
+    spine_base_deg: [0, 6, 6]
+    neck_base_deg: [0, -6, 0]
+    breath_deg: 1.2
+    breath_period_s: 3.4
+    stance_m: {lead: [0.11, 0.16], rear: [-0.11, -0.16]}   # (left, forward) from the centre
+    foot_yaw_deg: {lead: -8, rear: 28}
+    step_trigger_m: 0.06
+    swing_s: 0.2
+    step_lift_m: 0.05
+    parry_deflect_m: 0.28
+    block_stop_m: 0.2
+    standoff_m: {hit: 0.07, miss: 0.15}   # wrist/ankle stop short of the target
+    jitter: {angle_deg: 0.03, position_m: 0.0004}

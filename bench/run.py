@@ -118,18 +118,39 @@ def bench_bvh(runs: int) -> dict:
     }
 
 
+def bench_synth(runs: int) -> dict:
+    """Generating 10 minutes of paired capture at 60 fps (one take), goal under 20 s."""
+    import copy
+
+    import yaml
+
+    from pipeline.synth.generate import generate
+
+    root = Path(__file__).resolve().parents[1]
+    cfg = copy.deepcopy(yaml.safe_load((root / "params.yaml").read_text())["synth"])
+    cfg.update(takes=1, seconds=600, fps=60)
+    with tempfile.TemporaryDirectory() as tmp:
+        t, times = median_time(lambda: generate(cfg, Path(tmp) / "raw", None), runs)
+    return {"paired_capture_s": 600, "fps": 60, "generate_s": round(t, 3),
+            "generate_runs_s": [round(x, 3) for x in times], "goal_s": 20.0,
+            "times_faster_than_real_time": round(600 / t, 1)}
+
+
 def main() -> None:
     runs = int(os.environ.get("BENCH_RUNS", "7"))
     results: dict = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0]},
                      "runs": runs}
     with console.status("BVH read + positions"):
         results["bvh"] = bench_bvh(runs)
+    with console.status("synthetic generator, 10 minutes at 60 fps"):
+        results["synth"] = bench_synth(max(3, runs // 2))
     RESULTS.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
     table = Table(title="Ringside bench (medians)")
     table.add_column("figure")
     table.add_column("value", justify="right")
-    for key, value in results["bvh"].items():
-        table.add_row(f"bvh.{key}", str(value))
+    for group in ("bvh", "synth"):
+        for key, value in results[group].items():
+            table.add_row(f"{group}.{key}", str(value))
     console.print(table)
     console.print(f"written to {RESULTS}")
 

@@ -93,6 +93,70 @@ def ingest(
         raise ValueError(f"{raw}: no take could be ingested")
 
 
+@app.command()
+@one_line_errors
+def synth(
+    out: Annotated[Path, typer.Option(help="folder to write the take folders into")] = Path("data/raw"),
+    labels: Annotated[Path | None, typer.Option(help="folder for seed_labels.parquet")] = Path(
+        "data/labels"),
+    takes: Annotated[int | None, typer.Option(help="default: synth.takes")] = None,
+    seconds: Annotated[float | None, typer.Option(help="default: synth.seconds")] = None,
+    seed: Annotated[int | None, typer.Option(help="default: synth.seed")] = None,
+    fps: Annotated[float | None, typer.Option(help="default: synth.fps")] = None,
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Generate seeded synthetic paired-sparring takes with their ground truth."""
+    from pipeline.synth.generate import generate
+
+    cfg = dict(section(load_params(params if params.exists() else None), "synth"))
+    for key, value in (("takes", takes), ("seconds", seconds), ("seed", seed), ("fps", fps)):
+        if value is not None:
+            cfg[key] = value
+    if not cfg:
+        raise ValueError(f"{params}: no 'synth' section; the generator reads every number there")
+    with progress_bar() as bar:
+        task = bar.add_task("synth", total=int(cfg.get("takes", 0)), item="")
+        ids = generate(cfg, out, labels, progress=lambda t: bar.update(task, advance=1, item=t))
+    console.print(f"synth: {len(ids)} take(s) of {cfg['seconds']} s at {cfg['fps']} fps in {out}")
+
+
+@app.command()
+@one_line_errors
+def summary(
+    raw: Annotated[Path, typer.Option(help="folder of take folders")] = Path("data/raw"),
+    interim: Annotated[Path, typer.Option(help="interim folder")] = Path("data/interim"),
+) -> None:
+    """Print what the last pipeline run built: takes, frames, failures, true actions."""
+    import json
+
+    import pandas as pd
+    from rich.table import Table
+
+    report_path = interim / "ingest_report.json"
+    if not report_path.exists():
+        raise ValueError(f"{report_path}: not there yet; run 'dvc repro' (or 'make run') first")
+    report = json.loads(report_path.read_text())
+    out = Console()
+    out.print(f"[bold]takes[/] {report['takes_read']}  [bold]frame rows[/] {report['frames']}  "
+              f"[bold]warnings[/] {len(report['warnings'])}  [bold]failed[/] {len(report['failed'])}")
+    for failure in report["failed"]:
+        out.print(f"  [yellow]failed[/] {failure['take']}: {failure['error']}", highlight=False)
+    truths = sorted(raw.glob("*/truth.parquet"))
+    if truths:
+        truth = pd.concat([pd.read_parquet(p) for p in truths])
+        responses = pd.concat([pd.read_parquet(p.with_name("truth_responses.parquet"))
+                               for p in truths])
+        table = Table(title=f"true actions in {len(truths)} synthetic take(s)")
+        for col in ("category", "segments", "labels"):
+            table.add_column(col)
+        for category, g in truth.groupby("category"):
+            table.add_row(str(category), str(len(g)), str(g["label"].nunique()))
+        out.print(table)
+        counts = responses["outcome"].value_counts().to_dict()
+        out.print("true attack outcomes: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    out.print(f"frames: {interim / 'frames'}/<take>.parquet")
+
+
 def main() -> None:  # pragma: no cover - entry point
     app()
 

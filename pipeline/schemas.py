@@ -34,3 +34,44 @@ def check_columns(table: pa.Table, schema: pa.Schema, source: str) -> None:
         raise ValueError(f"{source}: missing column(s) {', '.join(missing)}; expected the "
                          f"{schema.metadata[b'table'].decode()} table of schema version "
                          f"{SCHEMA_VERSION}")
+
+
+def _schema(name: str, fields: list[pa.Field]) -> pa.Schema:
+    return pa.schema(fields, metadata={"schema_version": SCHEMA_VERSION, "table": name})
+
+
+# Segments as the synthetic generator knows them to be (no stage reads them but metrics).
+TRUTH_SCHEMA = _schema("truth", [
+    pa.field("take_id", pa.string(), nullable=False),
+    pa.field("fighter", pa.string(), nullable=False),
+    pa.field("segment_id", pa.int32(), nullable=False),
+    pa.field("start_frame", pa.int32(), nullable=False),
+    pa.field("end_frame", pa.int32(), nullable=False),
+    pa.field("start_t", pa.float64(), nullable=False),
+    pa.field("end_t", pa.float64(), nullable=False),
+    pa.field("label", pa.string(), nullable=False),
+    pa.field("category", pa.string(), nullable=False),
+])
+
+TRUTH_RESPONSES_SCHEMA = _schema("truth_responses", [
+    pa.field("take_id", pa.string(), nullable=False),
+    pa.field("attacker", pa.string(), nullable=False),
+    pa.field("attack_segment_id", pa.int32(), nullable=False),
+    pa.field("attack_label", pa.string(), nullable=False),
+    pa.field("attack_start_t", pa.float64(), nullable=False),
+    pa.field("defender", pa.string(), nullable=False),
+    pa.field("defense_segment_id", pa.int32(), nullable=True),
+    pa.field("defense_label", pa.string(), nullable=True),
+    pa.field("delay_s", pa.float64(), nullable=True),
+    pa.field("outcome", pa.string(), nullable=False),
+])
+
+# Human-style labels written before the annotation store exists (issue #6 replaces it).
+SEED_LABELS_SCHEMA = _schema("seed_labels", [
+    pa.field("take_id", pa.string(), nullable=False),
+    pa.field("fighter", pa.string(), nullable=False),
+    pa.field("start_t", pa.float64(), nullable=False),
+    pa.field("end_t", pa.float64(), nullable=False),
+    pa.field("label", pa.string(), nullable=False),
+    pa.field("annotator", pa.string(), nullable=False),
+])
