@@ -98,7 +98,7 @@ def load_take(folder: Path) -> TakeSpec:
         file = spec.get("file")
         if not isinstance(file, str) or not file.strip():
             raise _field_error(path, f"{prefix}.file", "a BVH file name", file)
-        file_path = (folder / file).resolve()
+        file_path = folder / file  # as given: reports must not depend on where the repo lives
         if not file_path.is_file():
             raise TakeError(f"{path}: field '{prefix}.file': {file!r} does not exist in {folder}")
         translate = spec.get("translate", [0, 0, 0])
