@@ -27,3 +27,51 @@ stages:
     metrics:
       - ${data.interim}/ingest_report.json:
           cache: false
+  features:
+    cmd: ringside features --interim ${data.interim}
+    deps:
+      - ${data.interim}/frames
+      - pipeline/features.py
+    outs:
+      - ${data.interim}/features
+  segment:
+    cmd: ringside segment --interim ${data.interim} --labels ${data.labels}
+    deps:
+      - ${data.interim}/features
+      - ${data.labels}/seed_labels.parquet
+      - pipeline/segmentation.py
+      - pipeline/actions.py
+      - pipeline/labels.py
+    params:
+      - segment
+    outs:
+      - ${data.interim}/segments.parquet
+  cluster:
+    cmd: ringside cluster --interim ${data.interim} --labels ${data.labels} --out data/curated
+    deps:
+      - ${data.interim}/features
+      - ${data.interim}/frames
+      - ${data.interim}/segments.parquet
+      - ${data.labels}/seed_labels.parquet
+      - pipeline/clustering.py
+      - pipeline/descriptors.py
+      - pipeline/actions.py
+    params:
+      - cluster
+      - taxonomy
+    outs:
+      - data/curated/actions.parquet
+  metrics:
+    cmd: ringside metrics --raw ${data.raw} --interim ${data.interim} --curated data/curated --labels ${data.labels}
+    deps:
+      - data/curated/actions.parquet
+      - ${data.raw}
+      - pipeline/metrics.py
+      - pipeline/stages.py
+    params:
+      - segment
+      - cluster
+      - metrics
+    metrics:
+      - data/curated/metrics.json:
+          cache: false

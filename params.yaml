@@ -14,6 +14,59 @@ skeletons:
   example_rig:
     pelvis: Hips
 
+segment:
+  threshold: 0.4           # activity below which a local minimum is a boundary
+  rest_ratio: 0.5          # activity below threshold * rest_ratio is rest ...
+  min_rest_s: 0.25         # ... when it lasts this long; both its ends are boundaries
+  min_segment_s: 0.15
+  max_segment_s: 5.0       # longer segments are split at their quietest point
+  smooth_s: 0.05
+  activity: {pose_weight: 5.0, root_weight: 0.7, yaw_weight: 0.5, pelvis_weight: 5.0}
+
+cluster:
+  n_clusters: 25           # or auto (best silhouette in k_range)
+  k_range: [10, 40]
+  pca_variance: 0.98
+  samples: 8               # time samples per segment descriptor
+  seed: 0
+  propagation: spreading   # spreading (sklearn LabelSpreading) or knn
+  n_neighbors: 20
+  alpha: 0.1
+  unknown_category: transition
+
+metrics:
+  boundary_margin_s: 0.1
+  seed_counts: [0, 1, 3]
+
+# Action taxonomy: label -> category (and the striking limb of attacks). Labels not listed
+# here (new ones annotators make, or cluster names) get cluster.unknown_category.
+taxonomy:
+  jab: {category: attack, limb: l_hand}
+  cross: {category: attack, limb: r_hand}
+  lead_hook: {category: attack, limb: l_hand}
+  rear_hook: {category: attack, limb: r_hand}
+  lead_uppercut: {category: attack, limb: l_hand}
+  rear_uppercut: {category: attack, limb: r_hand}
+  body_shot: {category: attack, limb: r_hand}
+  front_kick: {category: attack, limb: r_foot}
+  roundhouse_kick: {category: attack, limb: r_foot}
+  slip_left: {category: defense}
+  slip_right: {category: defense}
+  parry: {category: defense}
+  high_block: {category: defense}
+  duck: {category: defense}
+  sway_back: {category: defense}
+  step_back: {category: defense}
+  step_forward: {category: transition}
+  step_backward: {category: transition}
+  step_left: {category: transition}
+  step_right: {category: transition}
+  circle: {category: transition}
+  guard: {category: idle}
+  head_hit: {category: reaction}
+  body_hit: {category: reaction}
+  stagger: {category: reaction}
+
 # The synthetic paired-sparring generator (the default data and the yardstick of every metric).
 synth:
   seed: 20261214

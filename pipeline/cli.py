@@ -157,6 +157,90 @@ def summary(
     out.print(f"frames: {interim / 'frames'}/<take>.parquet")
 
 
+def _stage_progress(name: str, total: int):  # type: ignore[no-untyped-def]
+    """A progress bar over takes and the callback that advances it."""
+    bar = progress_bar()
+    task = bar.add_task(name, total=total, item="")
+    return bar, lambda item: bar.update(task, advance=1, item=item)
+
+
+@app.command()
+@one_line_errors
+def features(
+    interim: Annotated[Path, typer.Option(help="interim folder (frames/ in, features/ out)")] = Path(
+        "data/interim"),
+) -> None:
+    """Per-frame kinematic and opponent-relative features of every take."""
+    from pipeline.stages import run_features
+
+    bar, advance = _stage_progress("features", len(list((interim / "frames").glob("*.parquet"))))
+    with bar:
+        done = run_features(interim, advance)
+    console.print(f"features: {len(done)} take(s) -> {interim / 'features'}")
+
+
+@app.command()
+@one_line_errors
+def segment(
+    interim: Annotated[Path, typer.Option(help="interim folder")] = Path("data/interim"),
+    labels: Annotated[Path, typer.Option(help="annotation folder")] = Path("data/labels"),
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Automatic action boundaries, annotators' boundaries winning: segments.parquet."""
+    from pipeline.stages import run_segment
+
+    cfg = section(load_params(params if params.exists() else None), "segment")
+    bar, advance = _stage_progress("segment", len(list((interim / "features").glob("*.parquet"))))
+    with bar:
+        segs = run_segment(interim, labels, cfg, advance)
+    human = int((segs["boundary_source"] == "human").sum())
+    console.print(f"segment: {len(segs)} segments ({human} human boundaries) -> "
+                  f"{interim / 'segments.parquet'}")
+
+
+@app.command()
+@one_line_errors
+def cluster(
+    interim: Annotated[Path, typer.Option(help="interim folder")] = Path("data/interim"),
+    labels: Annotated[Path, typer.Option(help="annotation folder")] = Path("data/labels"),
+    out: Annotated[Path, typer.Option(help="curated folder")] = Path("data/curated"),
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Cluster segments into action classes, spread labels: curated/actions.parquet."""
+    from pipeline.stages import run_cluster
+
+    p = load_params(params if params.exists() else None)
+    with console.status("clustering segments"):
+        actions = run_cluster(interim, labels, out, section(p, "cluster"), section(p, "taxonomy"))
+    counts = actions["label_source"].value_counts().to_dict()
+    console.print(f"cluster: {len(actions)} actions in {actions['cluster_id'].nunique()} clusters; "
+                  + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+
+
+@app.command()
+@one_line_errors
+def metrics(
+    raw: Annotated[Path, typer.Option(help="take folders (truth.parquet)")] = Path("data/raw"),
+    interim: Annotated[Path, typer.Option(help="interim folder")] = Path("data/interim"),
+    curated: Annotated[Path, typer.Option(help="curated folder")] = Path("data/curated"),
+    labels: Annotated[Path, typer.Option(help="annotation folder")] = Path("data/labels"),
+    out: Annotated[Path, typer.Option(help="metrics file")] = Path("data/curated/metrics.json"),
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Segmentation and labelling quality against the synthetic truth (DVC metrics)."""
+    from pipeline.stages import run_metrics
+
+    with console.status("measuring against the truth"):
+        result = run_metrics(raw, interim, curated, labels,
+                             load_params(params if params.exists() else None), out)
+    if "current_labels" in result:
+        m = result["current_labels"]
+        console.print(f"metrics: boundary F1 {m['boundary_f1']}, Hungarian {m['hungarian_accuracy']}, "
+                      f"label accuracy {m['label_accuracy']} -> {out}")
+    else:
+        console.print(f"metrics: {result['note']}")
+
+
 def main() -> None:  # pragma: no cover - entry point
     app()
 

@@ -5,6 +5,7 @@ Times are seconds, lengths metres, angles degrees, frames 0-based.
 
 from __future__ import annotations
 
+import pandas as pd  # noqa: F401  (type of table_from_frame)
 import pyarrow as pa
 
 from pipeline.skeleton import CANONICAL_JOINTS
@@ -75,3 +76,36 @@ SEED_LABELS_SCHEMA = _schema("seed_labels", [
     pa.field("label", pa.string(), nullable=False),
     pa.field("annotator", pa.string(), nullable=False),
 ])
+
+_SEGMENT_FIELDS = [
+    pa.field("take_id", pa.string(), nullable=False),
+    pa.field("fighter", pa.string(), nullable=False),
+    pa.field("segment_id", pa.int32(), nullable=False),
+    pa.field("start_frame", pa.int32(), nullable=False),
+    pa.field("end_frame", pa.int32(), nullable=False),
+    pa.field("start_t", pa.float64(), nullable=False),
+    pa.field("end_t", pa.float64(), nullable=False),
+    pa.field("boundary_source", pa.string(), nullable=False),
+    pa.field("boundary_confidence", pa.float64(), nullable=False),
+]
+SEGMENTS_SCHEMA = _schema("segments", _SEGMENT_FIELDS)
+
+ACTIONS_SCHEMA = _schema("actions", _SEGMENT_FIELDS + [
+    pa.field("cluster_id", pa.int32(), nullable=False),
+    pa.field("label", pa.string(), nullable=False),
+    pa.field("category", pa.string(), nullable=False),
+    pa.field("label_source", pa.string(), nullable=False),
+    pa.field("confidence", pa.float64(), nullable=False),
+    pa.field("duration_s", pa.float64(), nullable=False),
+    pa.field("dx", pa.float64(), nullable=False),
+    pa.field("dz", pa.float64(), nullable=False),
+    pa.field("dyaw", pa.float64(), nullable=False),
+    pa.field("limb", pa.string(), nullable=True),
+    pa.field("impact_t", pa.float64(), nullable=True),
+])
+
+
+def table_from_frame(df: pd.DataFrame, schema: pa.Schema) -> pa.Table:
+    """A pandas frame as a table of exactly ``schema`` (columns in order, types cast)."""
+    check_columns(pa.Table.from_pandas(df.iloc[:0], preserve_index=False), schema, "table")
+    return pa.Table.from_pandas(df[schema.names], schema=schema, preserve_index=False)

@@ -186,7 +186,7 @@ class Director:
             return
         if ahead < lo:
             self.add(f, "step_backward", t, move_scale=float(np.clip((preferred - ahead) / step,
-                                                                     0.5, 1.4)))
+                                                                     0.5, 1.2)))
             return
         if can_attack and rng.random() < cfg["p_attack"]:
             self.attack(f, o, t, self.pick_attack(dist))

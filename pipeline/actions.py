@@ -1,0 +1,119 @@
+"""The segment and cluster stages as pure functions over tables.
+
+``segment_take``: features -> segments (automatic boundaries, annotators' win).
+``build_actions``: features + segments + human labels -> the actions table.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from pipeline.clustering import ActionClusterer, propagate_labels
+from pipeline.descriptors import descriptors, segment_geometry
+from pipeline.segmentation import (
+    BoundaryDetector,
+    HumanEdit,
+    activity_signal,
+    apply_human,
+    segments_from_boundaries,
+)
+
+CATEGORIES = ("attack", "defense", "transition", "reaction", "idle")
+
+
+def human_edits(labels: pd.DataFrame, take_id: str, fighter: str, fps: float) -> HumanEdit:
+    """Boundaries and whole intervals implied by annotators' labelled time ranges."""
+    mine = labels[(labels["take_id"] == take_id) & (labels["fighter"] == fighter)]
+    spans = [(int(round(a * fps)), int(round(b * fps)))
+             for a, b in zip(mine["start_t"], mine["end_t"], strict=True)]
+    return HumanEdit(tuple(sorted({x for s in spans for x in s})), tuple(spans))
+
+
+def segment_take(features: pd.DataFrame, labels: pd.DataFrame, cfg: Mapping[str, Any],
+                 fps: float) -> pd.DataFrame:
+    """Segments of both fighters of one take."""
+    parts = []
+    act_cfg = cfg.get("activity", {})
+    det_cfg = {k: v for k, v in cfg.items() if k != "activity"}
+    for fighter, feats in features.groupby("fighter", sort=True):
+        feats = feats.sort_values("frame").reset_index(drop=True)
+        take_id = str(feats["take_id"].iloc[0])
+        signal = activity_signal(feats, **act_cfg)
+        detector = BoundaryDetector(fps=fps, **det_cfg).fit(signal)
+        edit = human_edits(labels, take_id, str(fighter), fps)
+        gap = max(1, int(round(detector.min_segment_s * fps)))
+        b, conf, src = apply_human(detector.boundaries_, detector.confidence_, edit, len(feats), gap)
+        parts.append(segments_from_boundaries(take_id, str(fighter), b, src, conf, len(feats), fps))
+    return pd.concat(parts, ignore_index=True)
+
+
+def _seed_rows(segs: pd.DataFrame, labels: pd.DataFrame, fps: float) -> dict[int, str]:
+    """Rows of ``segs`` (one take, one fighter) that annotators labelled -> their label."""
+    out: dict[int, str] = {}
+    for row in labels.itertuples():
+        a, b = int(round(row.start_t * fps)), int(round(row.end_t * fps))
+        hit = segs.index[(segs["start_frame"] == a) & (segs["end_frame"] == b)]
+        if len(hit):
+            out[int(hit[0])] = str(row.label)
+    return out
+
+
+def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFrame],
+                  segments: pd.DataFrame, labels: pd.DataFrame, cfg: Mapping[str, Any],
+                  taxonomy: Mapping[str, Mapping[str, Any]],
+                  fps: Mapping[str, float]) -> pd.DataFrame:
+    """The actions table over all takes: cluster every fighter's segments together, spread
+    annotators' labels, name categories from the taxonomy, add the planner's geometry."""
+    rows, descs = [], []
+    for (take_id, fighter), segs in segments.groupby(["take_id", "fighter"], sort=True):
+        feats = features[take_id]
+        mine = feats[feats["fighter"] == fighter].sort_values("frame").reset_index(drop=True)
+        fr = frames[take_id]
+        fr = fr[fr["fighter"] == fighter].sort_values("frame").reset_index(drop=True)
+        segs = segs.sort_values("segment_id").reset_index(drop=True)
+        geometry = segment_geometry(mine, fr, segs)
+        desc, weights = descriptors(mine, segs, samples=int(cfg.get("samples", 8)))
+        descs.append(desc)
+        seeds = _seed_rows(segs, labels[(labels["take_id"] == take_id)
+                                        & (labels["fighter"] == fighter)], fps[take_id])
+        part = pd.concat([segs, geometry], axis=1)
+        part["seed_label"] = [seeds.get(i) for i in range(len(segs))]
+        rows.append(part)
+    table = pd.concat(rows, ignore_index=True)
+    X = np.concatenate(descs)
+    clusterer = ActionClusterer(n_clusters=cfg.get("n_clusters", 25),
+                                k_range=tuple(cfg.get("k_range", (10, 40))),
+                                n_components=cfg.get("pca_variance", 0.98),
+                                feature_weights=weights,
+                                random_state=int(cfg.get("seed", 0))).fit(X)
+    table["cluster_id"] = clusterer.labels_.astype(np.int32)
+    embedded = clusterer.embed(X)
+    seeds = {i: str(s) for i, s in enumerate(table["seed_label"]) if pd.notna(s)}
+    labels_out, confidence = propagate_labels(embedded, seeds,
+                                              n_neighbors=int(cfg.get("n_neighbors", 3)),
+                                              method=str(cfg.get("propagation", "knn")),
+                                              alpha=float(cfg.get("alpha", 0.2)))
+    names, sources = [], []
+    for i, lab in enumerate(labels_out):
+        if i in seeds:
+            names.append(lab)
+            sources.append("human")
+        elif lab is not None:
+            names.append(lab)
+            sources.append("propagated")
+        else:
+            names.append(f"cluster_{int(table['cluster_id'].iloc[i]):02d}")
+            sources.append("cluster")
+    table["label"] = names
+    table["label_source"] = sources
+    table["confidence"] = np.where(np.array(sources) == "cluster", 0.0, confidence)
+    fallback = str(cfg.get("unknown_category", "transition"))
+    table["category"] = [str(taxonomy.get(n, {}).get("category", fallback)) for n in names]
+    table["limb"] = [taxonomy.get(n, {}).get("limb", g) if c == "attack" else None
+                     for n, c, g in zip(names, table["category"], table["limb_guess"], strict=True)]
+    table["impact_t"] = np.where(table["category"] == "attack", table["impact_guess_t"], np.nan)
+    return table.drop(columns=["seed_label", "limb_guess", "impact_guess_t"])

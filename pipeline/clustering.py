@@ -1,0 +1,119 @@
+"""Segments -> action classes, and annotators' labels spread to unlabelled segments."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+from sklearn.base import BaseEstimator, ClusterMixin
+from sklearn.cluster import KMeans
+from sklearn.decomposition import PCA
+from sklearn.metrics import silhouette_score
+from sklearn.neighbors import KNeighborsClassifier
+from sklearn.preprocessing import StandardScaler
+from sklearn.semi_supervised import LabelSpreading
+
+
+class ActionClusterer(BaseEstimator, ClusterMixin):
+    """Standardise, reduce with PCA, cluster with k-means.
+
+    ``n_clusters`` is an int, or ``"auto"`` to pick the best silhouette in ``k_range``.
+    Learned: ``labels_``, ``n_clusters_``, ``scaler_``, ``pca_``, ``kmeans_``.
+    """
+
+    def __init__(self, *, n_clusters: int | str = 25, k_range: Sequence[int] = (10, 40),
+                 n_components: int | float = 0.98, n_init: int = 10,
+                 feature_weights: np.ndarray | None = None, random_state: int = 0) -> None:
+        self.n_clusters = n_clusters
+        self.feature_weights = feature_weights
+        self.k_range = k_range
+        self.n_components = n_components
+        self.n_init = n_init
+        self.random_state = random_state
+
+    def _scaled(self, X: np.ndarray) -> np.ndarray:
+        z = self.scaler_.transform(X)
+        return z if self.feature_weights is None else z * np.asarray(self.feature_weights)
+
+    def _embed_fit(self, X: np.ndarray) -> np.ndarray:
+        self.scaler_ = StandardScaler().fit(X)
+        z = self._scaled(X)
+        self.pca_ = PCA(n_components=self.n_components, random_state=self.random_state).fit(z)
+        return self.pca_.transform(z)
+
+    def embed(self, X: np.ndarray) -> np.ndarray:
+        """The space clusters live in (standardised, block-weighted, PCA-reduced)."""
+        return self.pca_.transform(self._scaled(np.asarray(X, dtype=np.float64)))
+
+    def fit(self, X: np.ndarray, y: None = None) -> ActionClusterer:
+        X = np.asarray(X, dtype=np.float64)
+        if X.ndim != 2 or X.shape[0] < 2:
+            raise ValueError(f"ActionClusterer: need a 2-D array of at least 2 segments, got "
+                             f"shape {X.shape}")
+        z = self._embed_fit(X)
+        if self.n_clusters == "auto":
+            lo, hi = int(self.k_range[0]), int(self.k_range[1])
+            best: tuple[float, int] | None = None
+            for k in range(max(2, lo), min(hi, X.shape[0] - 1) + 1):
+                km = KMeans(k, n_init=self.n_init, random_state=self.random_state).fit(z)
+                score = silhouette_score(z, km.labels_, sample_size=min(2000, len(z)),
+                                         random_state=self.random_state)
+                if best is None or score > best[0]:
+                    best = (score, k)
+            k = best[1] if best else 2
+        elif isinstance(self.n_clusters, int) and self.n_clusters >= 1:
+            k = min(self.n_clusters, X.shape[0])
+        else:
+            raise ValueError(f"ActionClusterer: n_clusters must be a positive int or 'auto', "
+                             f"got {self.n_clusters!r}")
+        self.kmeans_ = KMeans(k, n_init=self.n_init, random_state=self.random_state).fit(z)
+        self.labels_ = self.kmeans_.labels_
+        self.n_clusters_ = k
+        return self
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        return self.kmeans_.predict(self.embed(X))
+
+
+def propagate_labels(embedded: np.ndarray, seeds: dict[int, str], *, n_neighbors: int = 3,
+                     method: str = "knn", alpha: float = 0.2
+                     ) -> tuple[list[str | None], np.ndarray]:
+    """Labels for every row of ``embedded`` from the rows in ``seeds`` (row -> label), by
+    distance-weighted nearest labelled neighbours. Returns (labels, confidence); with no
+    seeds every label is None and every confidence 0."""
+    n = embedded.shape[0]
+    if not seeds:
+        return [None] * n, np.zeros(n)
+    rows = np.array(sorted(seeds))
+    names = [seeds[r] for r in rows]
+    if method == "spreading":
+        classes = np.array(sorted(set(names)))
+        y = np.full(n, -1)
+        y[rows] = np.searchsorted(classes, names)
+        model = LabelSpreading(kernel="knn", n_neighbors=n_neighbors, alpha=alpha,
+                               max_iter=100).fit(embedded, y)
+        proba = model.label_distributions_
+    else:
+        k = max(1, min(n_neighbors, len(rows)))
+        knn = KNeighborsClassifier(n_neighbors=k, weights="distance").fit(embedded[rows], names)
+        proba = knn.predict_proba(embedded)
+        classes = knn.classes_
+    proba = np.nan_to_num(proba)
+    best = proba.argmax(axis=1)
+    labels: list[str | None] = [str(classes[i]) for i in best]
+    confidence = proba[np.arange(n), best]
+    for r in rows:
+        labels[r] = seeds[r]
+        confidence[r] = 1.0
+    return labels, confidence
+
+
+def hungarian_accuracy(true: Sequence[str], pred: Sequence[int | str]) -> float:
+    """Frame accuracy after matching predicted classes one-to-one to true labels."""
+    t_names, t_idx = np.unique(np.asarray(true, dtype=object).astype(str), return_inverse=True)
+    p_names, p_idx = np.unique(np.asarray(pred, dtype=object).astype(str), return_inverse=True)
+    overlap = np.zeros((len(p_names), len(t_names)))
+    np.add.at(overlap, (p_idx, t_idx), 1)
+    rows, cols = linear_sum_assignment(-overlap)
+    return float(overlap[rows, cols].sum() / max(len(true), 1))

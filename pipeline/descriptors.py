@@ -1,0 +1,106 @@
+"""Fixed-length descriptors of segments and the per-action geometry the planner needs.
+
+A descriptor is the segment's trajectory of the canonical joints in the fighter's facing
+frame, resampled to ``samples`` instants (time-normalised), plus its root displacement and
+turn in the start-facing frame, pelvis height, and log duration. Left and right stay apart:
+nothing is mirrored, so a jab and a cross never look alike.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from pipeline.features import position_columns
+from pipeline.skeleton import CANONICAL_JOINTS
+
+EFFECTORS = {"l_hand": "l_wrist", "r_hand": "r_wrist", "l_foot": "l_ankle", "r_foot": "r_ankle"}
+
+
+def _rotate(dx: np.ndarray, dz: np.ndarray, heading: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World (dx, dz) into the frame facing ``heading`` (radians): (lateral, forward)."""
+    c, s = np.cos(heading), np.sin(heading)
+    return c * dx - s * dz, s * dx + c * dz
+
+
+def segment_geometry(features: pd.DataFrame, frames: pd.DataFrame,
+                     segments: pd.DataFrame) -> pd.DataFrame:
+    """dx, dz (metres, start-facing frame: x left, z forward), dyaw (degrees), duration_s,
+    and for every segment the end effector that reaches out most (``limb``) and when
+    (``impact_t``, seconds from the take's start)."""
+    heading = np.radians(features["heading_deg"].to_numpy(np.float64))
+    px = frames["pelvis_x"].to_numpy(np.float64)
+    pz = frames["pelvis_z"].to_numpy(np.float64)
+    t = features["t"].to_numpy(np.float64)
+    reach = {limb: features[f"extension_{j}"].to_numpy(np.float64) for limb, j in EFFECTORS.items()}
+    a = segments["start_frame"].to_numpy()
+    b = np.maximum(segments["end_frame"].to_numpy() - 1, a)
+    lat, fwd = _rotate(px[b] - px[a], pz[b] - pz[a], heading[a])
+    limbs, impacts = [], []
+    for s, e in zip(a, b + 1, strict=True):
+        gains = {limb: r[s:e].max() - r[s] for limb, r in reach.items()}
+        limb = max(gains, key=lambda k: gains[k])
+        limbs.append(limb)
+        impacts.append(float(t[s + int(np.argmax(reach[limb][s:e]))]))
+    return pd.DataFrame({
+        "duration_s": segments["end_t"].to_numpy() - segments["start_t"].to_numpy(),
+        "dx": lat, "dz": fwd, "dyaw": np.degrees(heading[b] - heading[a]),
+        "limb_guess": limbs, "impact_guess_t": impacts,
+    }, index=segments.index)
+
+
+# Block weights: after standardising every column, each block's columns are scaled so the
+# block counts ``weight`` in distances, however many columns it has. Legs weigh little:
+# a fighter steps to keep range during every kind of action.
+BLOCKS: dict[str, float] = {"arms": 1.0, "torso": 1.0, "legs": 0.2, "feet_height": 0.4,
+                            "height": 1.5, "path": 2.0, "turn": 0.4, "duration": 1.0}
+_BLOCK_JOINTS = {"arms": ("l_elbow", "l_wrist", "r_elbow", "r_wrist"),
+                 "torso": ("head", "neck", "chest"), "legs": ("l_knee", "l_ankle", "r_knee", "r_ankle")}
+
+
+def descriptors(features: pd.DataFrame, segments: pd.DataFrame, samples: int = 8
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """(segments, D) descriptor matrix for one fighter's segments, and the block weight of
+    each column (see ``BLOCKS``)."""
+    n = len(features)
+    pos = features[position_columns()].to_numpy(np.float64).reshape(n, -1, 3)
+    # Relative to the fighter's own neutral pose and in units of its stature, so that two
+    # performers' jabs look alike and one performer's guard does not look like its steps.
+    neutral = np.median(pos, axis=0)
+    stature = max(float(neutral[CANONICAL_JOINTS.index("head"), 1]), 1e-6)
+    raw_y = pos[:, :, 1]
+    pos = (pos - neutral) / stature
+    pelvis_y = pos[:, CANONICAL_JOINTS.index("pelvis"), 1]
+    feet_y = raw_y[:, [CANONICAL_JOINTS.index("l_ankle"), CANONICAL_JOINTS.index("r_ankle")]]
+    feet_y = (feet_y - feet_y.min(axis=0)) / stature
+    heading = np.radians(features["heading_deg"].to_numpy(np.float64))
+    vlat = features["root_v_lateral"].to_numpy(np.float64)
+    vfwd = features["root_v_forward"].to_numpy(np.float64)
+    fps = 1.0 / float(np.median(np.diff(features["t"].to_numpy()))) if n > 1 else 60.0
+    trajs = {b: pos[:, [CANONICAL_JOINTS.index(j) for j in js]].reshape(n, -1)
+             for b, js in _BLOCK_JOINTS.items()}
+    out = []
+    for s, e in zip(segments["start_frame"].to_numpy(), segments["end_frame"].to_numpy(),
+                    strict=True):
+        e = max(e, s + 1)
+        idx = np.linspace(s, e - 1, samples)
+        lo = np.floor(idx).astype(int)
+        frac = (idx - lo)[:, None]
+        hi = np.minimum(lo + 1, e - 1)
+        blocks = {b: (t[lo] * (1 - frac) + t[hi] * frac).ravel() for b, t in trajs.items()}
+        blocks["height"] = pelvis_y[lo] * (1 - frac[:, 0]) + pelvis_y[hi] * frac[:, 0]
+        # How high each foot gets: only kicks lift a foot much above a step's clearance.
+        blocks["feet_height"] = (feet_y[lo] * (1 - frac) + feet_y[hi] * frac).ravel()
+        # Velocities are in the current facing frame; over one action the turn is small.
+        k = np.linspace(0, e - s - 1, samples).astype(int)
+        blocks["path"] = np.concatenate([np.cumsum(vlat[s:e])[k], np.cumsum(vfwd[s:e])[k]]) / fps
+        blocks["turn"] = np.array([np.degrees(heading[e - 1] - heading[s])])
+        # Saturated: a long guard is a guard, however long.
+        blocks["duration"] = np.array([np.log(np.clip((e - s) / fps, 0.2, 1.3))])
+        out.append(np.concatenate([blocks[b] for b in BLOCKS]))
+    sizes = {b: (samples * 3 * len(_BLOCK_JOINTS[b]) if b in _BLOCK_JOINTS else
+                 {"height": samples, "feet_height": 2 * samples, "path": 2 * samples,
+                  "turn": 1, "duration": 1}[b])
+             for b in BLOCKS}
+    weights = np.concatenate([np.full(sizes[b], w / np.sqrt(sizes[b])) for b, w in BLOCKS.items()])
+    return np.asarray(out), weights

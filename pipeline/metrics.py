@@ -1,0 +1,68 @@
+"""Segmentation and labelling quality against the synthetic generator's truth.
+
+Boundary precision/recall use ruptures' ``precision_recall`` (a boundary counts when within
+the margin of a true one, each matched once); clustering is scored by frame accuracy after a
+one-to-one Hungarian matching of clusters to true labels; labelling by frame accuracy.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from ruptures.metrics import precision_recall
+
+from pipeline.clustering import hungarian_accuracy
+
+
+def load_truth(raw: Path, take_ids: list[str]) -> pd.DataFrame | None:
+    """Truth segments of these takes, or None when any take has none (real captures)."""
+    parts = []
+    for tid in take_ids:
+        path = Path(raw) / tid / "truth.parquet"
+        if not path.exists():
+            return None
+        parts.append(pd.read_parquet(path))
+    return pd.concat(parts, ignore_index=True) if parts else None
+
+
+def _frame_labels(segs: pd.DataFrame, column: str) -> np.ndarray:
+    segs = segs.sort_values("start_frame")
+    return np.repeat(segs[column].to_numpy(), (segs["end_frame"] - segs["start_frame"]).to_numpy())
+
+
+def evaluate(actions: pd.DataFrame, truth: pd.DataFrame, fps: float,
+             margin_s: float = 0.1) -> dict[str, Any]:
+    """Boundary P/R/F1, Hungarian cluster accuracy and label accuracy, pooled over takes."""
+    margin = max(1, int(round(margin_s * fps)))
+    tp_p = n_pred = tp_r = n_true = 0.0
+    true_labels, clusters, labels = [], [], []
+    for (tid, fighter), pred in actions.groupby(["take_id", "fighter"], sort=True):
+        tr = truth[(truth["take_id"] == tid) & (truth["fighter"] == fighter)]
+        n = int(tr["end_frame"].max())
+        t_b = sorted(tr["start_frame"].to_numpy()[1:].tolist())
+        p_b = sorted(pred["start_frame"].to_numpy()[1:].tolist())
+        if t_b and p_b:
+            p, r = precision_recall([*t_b, n], [*p_b, n], margin=margin)
+            tp_p += p * len(p_b)
+            tp_r += r * len(t_b)
+        n_pred += len(p_b)
+        n_true += len(t_b)
+        tl = _frame_labels(tr, "label")
+        true_labels.append(tl)
+        clusters.append(_frame_labels(pred, "cluster_id")[: len(tl)])
+        labels.append(_frame_labels(pred, "label")[: len(tl)])
+    precision = tp_p / n_pred if n_pred else 0.0
+    recall = tp_r / n_true if n_true else 0.0
+    f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
+    tl_all = np.concatenate(true_labels)
+    return {
+        "boundary_precision": round(precision, 4), "boundary_recall": round(recall, 4),
+        "boundary_f1": round(f1, 4), "boundaries_true": int(n_true),
+        "boundaries_found": int(n_pred),
+        "hungarian_accuracy": round(hungarian_accuracy(tl_all, np.concatenate(clusters)), 4),
+        "label_accuracy": round(float(np.mean(tl_all == np.concatenate(labels))), 4),
+        "frames": int(tl_all.size), "segments": int(len(actions)),
+    }

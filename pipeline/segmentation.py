@@ -1,0 +1,178 @@
+"""Automatic action boundaries, overridden wherever annotators have placed their own.
+
+The detector works on an *activity* signal: upper-body joint speed in the fighter's facing
+frame, plus root speed and turning rate, plus how far the upper body and pelvis are from
+the fighter's neutral (median) pose. Fighters pass through a near-neutral, near-still pose
+between actions, so boundaries are (a) local minima of the smoothed activity below a
+threshold and (b) the two ends of every rest interval. Both stop short of the within-action
+pauses (a fist held at full extension is far from the neutral pose).
+
+Chosen by measurement against the generator's truth (see ``bench/segment_methods.py``):
+this detector reached boundary F1 0.92 at +-0.1 s on the default takes where ruptures'
+KernelCPD on the same signal reached less, at quadratic cost in the take's length.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy.ndimage import uniform_filter1d
+from scipy.signal import argrelmin
+from sklearn.base import BaseEstimator
+
+from pipeline.features import position_columns, velocity_columns
+from pipeline.skeleton import CANONICAL_JOINTS
+
+UPPER_BODY = ("spine", "chest", "neck", "head", "l_shoulder", "l_elbow", "l_wrist",
+              "r_shoulder", "r_elbow", "r_wrist")
+
+
+def activity_signal(features: pd.DataFrame, *, pose_weight: float = 5.0,
+                    root_weight: float = 0.7, yaw_weight: float = 0.5,
+                    pelvis_weight: float = 5.0) -> np.ndarray:
+    """One fighter's per-frame activity (arbitrary units, about 0 at rest) from its features."""
+    n = len(features)
+    up = [CANONICAL_JOINTS.index(j) for j in UPPER_BODY]
+    vel = features[velocity_columns()].to_numpy(np.float64).reshape(n, -1, 3)
+    pos = features[position_columns()].to_numpy(np.float64).reshape(n, -1, 3)
+    neutral = np.median(pos, axis=0)
+    speed = np.sqrt((vel[:, up] ** 2).sum(axis=2).mean(axis=1))
+    deviation = np.sqrt(((pos[:, up] - neutral[up]) ** 2).sum(axis=2).mean(axis=1))
+    pelvis = np.abs(pos[:, 0, 1] - neutral[0, 1])
+    root = np.hypot(features["root_v_lateral"].to_numpy(), features["root_v_forward"].to_numpy())
+    yaw = np.abs(features["yaw_rate"].to_numpy()) / 100.0
+    return (speed + root_weight * root + yaw_weight * yaw + pose_weight * deviation
+            + pelvis_weight * pelvis)
+
+
+class BoundaryDetector(BaseEstimator):
+    """Boundaries in a 1-D activity signal (or the row norm of any frames x features array).
+
+    Parameters are stored as given and checked in ``fit``; ``fit`` sets ``boundaries_``
+    (frame indices, strictly inside the signal), ``confidence_`` (0..1 per boundary) and
+    ``signal_`` (the smoothed signal).
+    """
+
+    def __init__(self, *, fps: float = 60.0, threshold: float = 0.4, rest_ratio: float = 0.5,
+                 min_rest_s: float = 0.25, min_segment_s: float = 0.15,
+                 max_segment_s: float = 5.0, smooth_s: float = 0.05) -> None:
+        self.fps = fps
+        self.threshold = threshold
+        self.rest_ratio = rest_ratio
+        self.min_rest_s = min_rest_s
+        self.min_segment_s = min_segment_s
+        self.max_segment_s = max_segment_s
+        self.smooth_s = smooth_s
+
+    def _check(self) -> None:
+        for name in ("fps", "threshold", "min_segment_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"BoundaryDetector: {name} must be positive, got "
+                                 f"{getattr(self, name)!r}")
+        if not 0 < self.rest_ratio <= 1:
+            raise ValueError(f"BoundaryDetector: rest_ratio must be in (0, 1], got {self.rest_ratio!r}")
+
+    def fit(self, X: np.ndarray, y: None = None) -> BoundaryDetector:
+        self._check()
+        x = np.asarray(X, dtype=np.float64)
+        signal = x if x.ndim == 1 else np.linalg.norm(x, axis=1)
+        n = signal.shape[0]
+        width = max(1, int(round(self.smooth_s * self.fps)))
+        s = uniform_filter1d(signal, width, mode="nearest") if n else signal
+        candidates = [int(i) for i in argrelmin(s, order=2)[0] if s[i] < self.threshold]
+        # Rest intervals: both ends are boundaries; the minima inside them are noise.
+        low = s < self.threshold * self.rest_ratio
+        edges = np.flatnonzero(np.diff(low.astype(np.int8))) + 1
+        bounds = np.concatenate([[0], edges, [n]])
+        rest_edges: list[int] = []
+        min_rest = int(round(self.min_rest_s * self.fps))
+        for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+            if n and low[a] and b - a >= min_rest:
+                rest_edges += [int(a), int(b)]
+                candidates = [c for c in candidates if not a <= c < b]
+        # Keep the deepest candidates first, never two closer than the minimum segment.
+        gap = max(1, int(round(self.min_segment_s * self.fps)))
+        chosen: list[int] = []
+        pool = sorted(set(candidates) | set(rest_edges), key=lambda c: s[min(c, n - 1)])
+        for c in pool:
+            if gap <= c <= n - gap and all(abs(c - o) >= gap for o in chosen):
+                chosen.append(c)
+        chosen = self._split_long(sorted(chosen), s, gap)
+        self.boundaries_ = np.array(sorted(chosen), dtype=np.int64)
+        depth = 1.0 - s[np.minimum(self.boundaries_, n - 1)] / self.threshold if n else np.array([])
+        self.confidence_ = np.clip(depth, 0.0, 1.0)
+        self.signal_ = s
+        return self
+
+    def _split_long(self, chosen: list[int], s: np.ndarray, gap: int) -> list[int]:
+        """Split segments longer than ``max_segment_s`` at their quietest local minimum (a
+        capture whose activity never drops below the threshold still gets boundaries)."""
+        longest = int(round(self.max_segment_s * self.fps))
+        out = list(chosen)
+        work = [(a, b) for a, b in zip([0, *chosen], [*chosen, len(s)], strict=True)]
+        while work:
+            a, b = work.pop()
+            if b - a <= longest or b - a < 2 * gap:
+                continue
+            inner = s[a + gap:b - gap]
+            mins = argrelmin(inner, order=2)[0]
+            cut = a + gap + int(mins[np.argmin(inner[mins])] if mins.size else np.argmin(inner))
+            out.append(cut)
+            work += [(a, cut), (cut, b)]
+        return sorted(out)
+
+    def fit_predict(self, X: np.ndarray, y: None = None) -> np.ndarray:
+        return self.fit(X).boundaries_
+
+
+@dataclass(frozen=True)
+class HumanEdit:
+    """Annotators' word on one fighter's timeline: boundaries they placed (frames), and
+    intervals [start, end) inside which they want no boundary."""
+
+    boundaries: tuple[int, ...] = ()
+    keep_whole: tuple[tuple[int, int], ...] = ()
+
+
+def apply_human(auto: np.ndarray, confidence: np.ndarray, edit: HumanEdit, n: int,
+                min_gap: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Merge automatic boundaries with annotators': theirs win. Automatic boundaries closer
+    than ``min_gap`` to a human one, or inside an interval kept whole, are dropped.
+    Returns (boundaries, confidence, source) with source ``auto`` or ``human``."""
+    human = sorted({b for b in edit.boundaries if 0 < b < n})
+    keep = []
+    for b, c in zip(auto.tolist(), confidence.tolist(), strict=True):
+        if any(abs(b - h) < min_gap for h in human):
+            continue
+        if any(a < b < e for a, e in edit.keep_whole):
+            continue
+        keep.append((b, c, "auto"))
+    keep += [(h, 1.0, "human") for h in human]
+    keep.sort()
+    return (np.array([k[0] for k in keep], dtype=np.int64),
+            np.array([k[1] for k in keep], dtype=np.float64),
+            np.array([k[2] for k in keep], dtype=object))
+
+
+def segments_from_boundaries(take_id: str, fighter: str, boundaries: Iterable[int],
+                             sources: Iterable[str], confidence: Iterable[float], n: int,
+                             fps: float) -> pd.DataFrame:
+    """The segments table of one fighter: [start_frame, end_frame) between boundaries.
+
+    A segment's ``boundary_source`` and ``boundary_confidence`` describe its start boundary
+    (the first segment starts at the take's start: ``auto``, 1.0).
+    """
+    b = [int(x) for x in boundaries]
+    starts = [0, *b]
+    ends = [*b, n]
+    src = ["auto", *list(sources)]
+    conf = [1.0, *list(confidence)]
+    return pd.DataFrame({
+        "take_id": take_id, "fighter": fighter, "segment_id": np.arange(len(starts), dtype=np.int32),
+        "start_frame": np.array(starts, dtype=np.int32), "end_frame": np.array(ends, dtype=np.int32),
+        "start_t": np.array(starts) / fps, "end_t": np.array(ends) / fps,
+        "boundary_source": src, "boundary_confidence": np.array(conf, dtype=np.float64),
+    })

@@ -1,0 +1,130 @@
+"""The data stages between ingest and the curated tables: read, call pure functions, write.
+
+Each ``run_*`` is what one ``ringside`` subcommand (one DVC stage) does.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+
+from pipeline.actions import build_actions, segment_take
+from pipeline.features import take_features
+from pipeline.io import write_json, write_table
+from pipeline.labels import first_per_label, load_labels
+from pipeline.metrics import evaluate, load_truth
+from pipeline.schemas import ACTIONS_SCHEMA, SEGMENTS_SCHEMA, table_from_frame
+
+Progress = Callable[[str], None] | None
+
+
+class StageError(ValueError):
+    """A stage whose inputs are missing or empty; the message says which and what to run."""
+
+
+def _take_files(folder: Path, what: str, before: str) -> list[Path]:
+    files = sorted(Path(folder).glob("*.parquet"))
+    if not files:
+        raise StageError(f"{folder}: no {what} found; run '{before}' first")
+    return files
+
+
+def _fps(t: np.ndarray) -> float:
+    return 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else 60.0
+
+
+def run_features(interim: Path, progress: Progress = None) -> list[str]:
+    """frames/<take>.parquet -> features/<take>.parquet for every take."""
+    out_dir = Path(interim) / "features"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    done = []
+    for path in _take_files(Path(interim) / "frames", "frames", "ringside ingest"):
+        write_table(take_features(pd.read_parquet(path)), out_dir / path.name)
+        done.append(path.stem)
+        if progress:
+            progress(path.stem)
+    for stale in out_dir.glob("*.parquet"):
+        if stale.stem not in done:
+            stale.unlink()
+    return done
+
+
+def load_features(interim: Path) -> tuple[dict[str, pd.DataFrame], dict[str, float]]:
+    feats, fps = {}, {}
+    for path in _take_files(Path(interim) / "features", "features", "ringside features"):
+        table = pq.read_table(path)
+        df = table.to_pandas()
+        feats[path.stem] = df
+        meta = table.schema.metadata or {}
+        fps[path.stem] = float(meta.get(b"fps", _fps(df[df["fighter"] == "A"]["t"].to_numpy())))
+    return feats, fps
+
+
+def segment_all(feats: dict[str, pd.DataFrame], fps: Mapping[str, float], labels: pd.DataFrame,
+                cfg: Mapping[str, Any], progress: Progress = None) -> pd.DataFrame:
+    parts = []
+    for take_id in sorted(feats):
+        parts.append(segment_take(feats[take_id], labels, cfg, fps[take_id]))
+        if progress:
+            progress(take_id)
+    return pd.concat(parts, ignore_index=True)
+
+
+def run_segment(interim: Path, labels_dir: Path, cfg: Mapping[str, Any],
+                progress: Progress = None) -> pd.DataFrame:
+    feats, fps = load_features(interim)
+    segments = segment_all(feats, fps, load_labels(labels_dir), cfg, progress)
+    write_table(table_from_frame(segments, SEGMENTS_SCHEMA), Path(interim) / "segments.parquet")
+    return segments
+
+
+def load_frames(interim: Path, take_ids: list[str]) -> dict[str, pd.DataFrame]:
+    return {t: pd.read_parquet(Path(interim) / "frames" / f"{t}.parquet") for t in take_ids}
+
+
+def run_cluster(interim: Path, labels_dir: Path, curated: Path, cfg: Mapping[str, Any],
+                taxonomy: Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
+    feats, fps = load_features(interim)
+    seg_path = Path(interim) / "segments.parquet"
+    if not seg_path.exists():
+        raise StageError(f"{seg_path}: not there; run 'ringside segment' first")
+    segments = pd.read_parquet(seg_path)
+    actions = build_actions(feats, load_frames(interim, sorted(feats)), segments,
+                            load_labels(labels_dir), cfg, taxonomy, fps)
+    write_table(table_from_frame(actions, ACTIONS_SCHEMA), Path(curated) / "actions.parquet")
+    return actions
+
+
+def run_metrics(raw: Path, interim: Path, curated: Path, labels_dir: Path,
+                params: Mapping[str, Any], out: Path) -> dict[str, Any]:
+    """Quality figures against the truth, for the labels as they are and for the first
+    0, 1, 3... labels per class (``metrics.seed_counts``)."""
+    actions = pd.read_parquet(Path(curated) / "actions.parquet")
+    take_ids = sorted(actions["take_id"].unique())
+    truth = load_truth(raw, take_ids)
+    if truth is None:
+        result: dict[str, Any] = {"note": f"no truth.parquet in {raw}: quality needs synthetic "
+                                          f"takes; nothing measured"}
+        write_json(result, out)
+        return result
+    feats, fps = load_features(interim)
+    any_fps = float(np.median(list(fps.values())))
+    margin = float(params.get("metrics", {}).get("boundary_margin_s", 0.1))
+    result = {"current_labels": evaluate(actions, truth, any_fps, margin)}
+    labels = load_labels(labels_dir)
+    frames = load_frames(interim, take_ids)
+    by_count = {}
+    for k in params.get("metrics", {}).get("seed_counts", [0, 1, 3]):
+        subset = first_per_label(labels, int(k))
+        segs = segment_all(feats, fps, subset, params.get("segment", {}))
+        acts = build_actions(feats, frames, segs, subset, params.get("cluster", {}),
+                             params.get("taxonomy", {}), fps)
+        by_count[f"seeds_{int(k)}_per_class"] = evaluate(acts, truth, any_fps, margin)
+    result["by_seed_labels"] = by_count
+    write_json(result, out)
+    return result
