@@ -21,7 +21,7 @@ segment:
   min_segment_s: 0.15
   max_segment_s: 5.0       # longer segments are split at their quietest point
   smooth_s: 0.05
-  activity: {pose_weight: 5.0, root_weight: 0.7, yaw_weight: 0.5, pelvis_weight: 5.0}
+  activity: {pose_weight: 5.0, root_weight: 0.7, yaw_weight: 0.0, pelvis_weight: 5.0}  # turning to follow the opponent is part of the guard
 
 cluster:
   n_clusters: 25           # or auto (best silhouette in k_range)

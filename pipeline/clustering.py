@@ -46,7 +46,10 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
         """The space clusters live in (standardised, block-weighted, PCA-reduced)."""
         return self.pca_.transform(self._scaled(np.asarray(X, dtype=np.float64)))
 
-    def fit(self, X: np.ndarray, y: None = None) -> ActionClusterer:
+    def fit(self, X: np.ndarray, y: Sequence[object] | None = None) -> ActionClusterer:
+        """Cluster the rows of ``X``. ``y``, optional, names the class of some rows (None or
+        -1 for the others): then k-means starts from each named class's mean (seeded
+        k-means), so clusters line up with what annotators called things."""
         X = np.asarray(X, dtype=np.float64)
         if X.ndim != 2 or X.shape[0] < 2:
             raise ValueError(f"ActionClusterer: need a 2-D array of at least 2 segments, got "
@@ -67,10 +70,27 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
         else:
             raise ValueError(f"ActionClusterer: n_clusters must be a positive int or 'auto', "
                              f"got {self.n_clusters!r}")
-        self.kmeans_ = KMeans(k, n_init=self.n_init, random_state=self.random_state).fit(z)
+        init = self._seeded_centres(z, y, k) if y is not None else None
+        if init is not None:
+            self.kmeans_ = KMeans(k, init=init, n_init=1, random_state=self.random_state).fit(z)
+        else:
+            self.kmeans_ = KMeans(k, n_init=self.n_init, random_state=self.random_state).fit(z)
         self.labels_ = self.kmeans_.labels_
         self.n_clusters_ = k
         return self
+
+    @staticmethod
+    def _seeded_centres(z: np.ndarray, y: Sequence[object], k: int) -> np.ndarray | None:
+        named = [(i, v) for i, v in enumerate(y) if v is not None and v != -1 and v == v]
+        classes = sorted({str(v) for _, v in named})
+        if not classes:
+            return None
+        centres = [z[[i for i, v in named if str(v) == c]].mean(axis=0) for c in classes[:k]]
+        # More clusters than named classes: add the points farthest from every centre.
+        while len(centres) < k:
+            d = np.min(np.linalg.norm(z[:, None] - np.array(centres)[None], axis=2), axis=1)
+            centres.append(z[int(np.argmax(d))])
+        return np.array(centres)
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         return self.kmeans_.predict(self.embed(X))

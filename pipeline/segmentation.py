@@ -58,7 +58,9 @@ class BoundaryDetector(BaseEstimator):
 
     def __init__(self, *, fps: float = 60.0, threshold: float = 0.4, rest_ratio: float = 0.5,
                  min_rest_s: float = 0.25, min_segment_s: float = 0.15,
-                 max_segment_s: float = 5.0, smooth_s: float = 0.05) -> None:
+                 max_segment_s: float = 5.0, smooth_s: float = 0.05,
+                 edge_share: float = 0.3) -> None:
+        self.edge_share = edge_share
         self.fps = fps
         self.threshold = threshold
         self.rest_ratio = rest_ratio
@@ -91,7 +93,12 @@ class BoundaryDetector(BaseEstimator):
         min_rest = int(round(self.min_rest_s * self.fps))
         for a, b in zip(bounds[:-1], bounds[1:], strict=True):
             if n and low[a] and b - a >= min_rest:
-                rest_edges += [int(a), int(b)]
+                # Motion starts (and dies out) slowly: place each edge where the activity
+                # leaves the rest's floor, not where it crosses the rest level.
+                floor = float(np.median(s[a:b]))
+                near = np.flatnonzero(s[a:b] <= floor + self.edge_share * (
+                    self.threshold * self.rest_ratio - floor))
+                rest_edges += [int(a + near[0]), int(a + near[-1] + 1)] if near.size else [int(a), int(b)]
                 candidates = [c for c in candidates if not a <= c < b]
         # Keep the deepest candidates first, never two closer than the minimum segment.
         gap = max(1, int(round(self.min_segment_s * self.fps)))
