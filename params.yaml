@@ -27,6 +27,8 @@ cluster:
   n_clusters: 25           # or auto (best silhouette in k_range)
   k_range: [10, 40]
   pca_variance: 0.98
+  method: spectral         # spectral (k-means on a kNN graph's spectral embedding) or kmeans
+  affinity_neighbors: 10
   samples: 8               # time samples per segment descriptor
   seed: 0
   propagation: spreading   # spreading (sklearn LabelSpreading) or knn

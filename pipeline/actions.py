@@ -89,8 +89,11 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
                                 k_range=tuple(cfg.get("k_range", (10, 40))),
                                 n_components=cfg.get("pca_variance", 0.98),
                                 feature_weights=weights,
-                                random_state=int(cfg.get("seed", 0))
-                                ).fit(X, list(table["seed_label"].where(table["seed_label"].notna(), None)))
+                                method=str(cfg.get("method", "spectral")),
+                                affinity_neighbors=int(cfg.get("affinity_neighbors", 10)),
+                                random_state=int(cfg.get("seed", 0)))
+    named = table["seed_label"].where(table["seed_label"].notna(), None)
+    clusterer.fit(X, list(named))
     table["cluster_id"] = clusterer.labels_.astype(np.int32)
     embedded = clusterer.embed(X)
     seeds = {i: str(s) for i, s in enumerate(table["seed_label"]) if pd.notna(s)}

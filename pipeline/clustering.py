@@ -9,8 +9,9 @@ from scipy.optimize import linear_sum_assignment
 from sklearn.base import BaseEstimator, ClusterMixin
 from sklearn.cluster import KMeans
 from sklearn.decomposition import PCA
+from sklearn.manifold import spectral_embedding
 from sklearn.metrics import silhouette_score
-from sklearn.neighbors import KNeighborsClassifier
+from sklearn.neighbors import KNeighborsClassifier, kneighbors_graph
 from sklearn.preprocessing import StandardScaler
 from sklearn.semi_supervised import LabelSpreading
 
@@ -24,8 +25,11 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
 
     def __init__(self, *, n_clusters: int | str = 25, k_range: Sequence[int] = (10, 40),
                  n_components: int | float = 0.98, n_init: int = 10,
-                 feature_weights: np.ndarray | None = None, random_state: int = 0) -> None:
+                 feature_weights: np.ndarray | None = None, method: str = "spectral",
+                 affinity_neighbors: int = 10, random_state: int = 0) -> None:
         self.n_clusters = n_clusters
+        self.method = method
+        self.affinity_neighbors = affinity_neighbors
         self.feature_weights = feature_weights
         self.k_range = k_range
         self.n_components = n_components
@@ -70,11 +74,23 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
         else:
             raise ValueError(f"ActionClusterer: n_clusters must be a positive int or 'auto', "
                              f"got {self.n_clusters!r}")
-        init = self._seeded_centres(z, y, k) if y is not None else None
-        if init is not None:
-            self.kmeans_ = KMeans(k, init=init, n_init=1, random_state=self.random_state).fit(z)
+        if self.method == "spectral":
+            # Steps of every length, guards of every duration: classes are elongated
+            # manifolds more than blobs, which a kNN graph's spectral embedding unrolls.
+            graph = kneighbors_graph(z, min(self.affinity_neighbors, len(z) - 1), include_self=True)
+            graph = 0.5 * (graph + graph.T)
+            space = spectral_embedding(graph, n_components=k, random_state=self.random_state,
+                                       drop_first=False)
+        elif self.method == "kmeans":
+            space = z
         else:
-            self.kmeans_ = KMeans(k, n_init=self.n_init, random_state=self.random_state).fit(z)
+            raise ValueError(f"ActionClusterer: method must be 'spectral' or 'kmeans', got "
+                             f"{self.method!r}")
+        init = self._seeded_centres(space, y, k) if y is not None else None
+        if init is not None:
+            self.kmeans_ = KMeans(k, init=init, n_init=1, random_state=self.random_state).fit(space)
+        else:
+            self.kmeans_ = KMeans(k, n_init=self.n_init, random_state=self.random_state).fit(space)
         self.labels_ = self.kmeans_.labels_
         self.n_clusters_ = k
         return self
@@ -93,6 +109,10 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
         return np.array(centres)
 
     def predict(self, X: np.ndarray) -> np.ndarray:
+        """Clusters of new rows (k-means only: a spectral clustering is transductive)."""
+        if self.method != "kmeans":
+            raise NotImplementedError("ActionClusterer.predict needs method='kmeans'; refit "
+                                      "with the new rows for a spectral clustering")
         return self.kmeans_.predict(self.embed(X))
 
 

@@ -98,7 +98,8 @@ class BoundaryDetector(BaseEstimator):
                 floor = float(np.median(s[a:b]))
                 near = np.flatnonzero(s[a:b] <= floor + self.edge_share * (
                     self.threshold * self.rest_ratio - floor))
-                rest_edges += [int(a + near[0]), int(a + near[-1] + 1)] if near.size else [int(a), int(b)]
+                rest_edges += ([int(a + near[0]), int(a + near[-1] + 1)] if near.size
+                               else [int(a), int(b)])
                 candidates = [c for c in candidates if not a <= c < b]
         # Keep the deepest candidates first, never two closer than the minimum segment.
         gap = max(1, int(round(self.min_segment_s * self.fps)))
