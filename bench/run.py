@@ -136,6 +136,42 @@ def bench_synth(runs: int) -> dict:
             "times_faster_than_real_time": round(600 / t, 1)}
 
 
+def bench_actions(runs: int) -> dict:
+    """features + segment + cluster on 10 and 20 minutes of paired 60 fps capture."""
+    import copy
+
+    import yaml
+
+    from pipeline.ingest import ingest
+    from pipeline.stages import run_cluster, run_features, run_segment
+    from pipeline.synth.generate import generate
+
+    root = Path(__file__).resolve().parents[1]
+    params = yaml.safe_load((root / "params.yaml").read_text())
+    out: dict = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for minutes in (10, 20):
+            d = Path(tmp) / f"m{minutes}"
+            cfg = copy.deepcopy(params["synth"])
+            cfg.update(takes=1, seconds=60 * minutes, fps=60)
+            generate(cfg, d / "raw", d / "labels")
+            ingest(d / "raw", d / "interim")
+
+            def once(d: Path = d) -> None:
+                run_features(d / "interim")
+                run_segment(d / "interim", d / "labels", params["segment"])
+                run_cluster(d / "interim", d / "labels", d / "curated", params["cluster"],
+                            params["taxonomy"])
+
+            t, times = median_time(once, runs)
+            out[f"minutes_{minutes}_s"] = round(t, 3)
+            out[f"minutes_{minutes}_runs_s"] = [round(x, 3) for x in times]
+    out["goal_10_min_s"] = 30.0
+    out["ratio_20_to_10"] = round(out["minutes_20_s"] / out["minutes_10_s"], 3)
+    out["ratio_goal"] = 2.3
+    return out
+
+
 def main() -> None:
     runs = int(os.environ.get("BENCH_RUNS", "7"))
     results: dict = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0]},
@@ -144,11 +180,13 @@ def main() -> None:
         results["bvh"] = bench_bvh(runs)
     with console.status("synthetic generator, 10 minutes at 60 fps"):
         results["synth"] = bench_synth(max(3, runs // 2))
+    with console.status("features + segment + cluster, 10 and 20 minutes"):
+        results["actions"] = bench_actions(3)
     RESULTS.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
     table = Table(title="Ringside bench (medians)")
     table.add_column("figure")
     table.add_column("value", justify="right")
-    for group in ("bvh", "synth"):
+    for group in ("bvh", "synth", "actions"):
         for key, value in results[group].items():
             table.add_row(f"{group}.{key}", str(value))
     console.print(table)

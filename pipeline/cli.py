@@ -154,7 +154,20 @@ def summary(
         out.print(table)
         counts = responses["outcome"].value_counts().to_dict()
         out.print("true attack outcomes: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
-    out.print(f"frames: {interim / 'frames'}/<take>.parquet")
+    actions_path = Path("data/curated/actions.parquet")
+    if actions_path.exists():
+        acts = pd.read_parquet(actions_path)
+        sources = sorted(acts["label_source"].value_counts().items())
+        out.print(f"[bold]actions[/] {len(acts)} in {acts['cluster_id'].nunique()} clusters "
+                  f"({', '.join(f'{k} {v}' for k, v in sources)})")
+    metrics_path = Path("data/curated/metrics.json")
+    if metrics_path.exists():
+        m = json.loads(metrics_path.read_text())
+        for name, v in sorted(m.get("by_seed_labels", {}).items()):
+            out.print(f"  {name}: boundary F1 {v['boundary_f1']}, Hungarian {v['hungarian_accuracy']}, "
+                      f"label accuracy {v['label_accuracy']}")
+    out.print(f"frames: {interim / 'frames'}/<take>.parquet; actions: {actions_path}; "
+              f"quality: {metrics_path}")
 
 
 def _stage_progress(name: str, total: int):  # type: ignore[no-untyped-def]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -79,8 +80,11 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
             # manifolds more than blobs, which a kNN graph's spectral embedding unrolls.
             graph = kneighbors_graph(z, min(self.affinity_neighbors, len(z) - 1), include_self=True)
             graph = 0.5 * (graph + graph.T)
-            space = spectral_embedding(graph, n_components=k, random_state=self.random_state,
-                                       drop_first=False)
+            with warnings.catch_warnings():
+                # A graph in several pieces is expected: kicks share no neighbours with guards.
+                warnings.filterwarnings("ignore", message="Graph is not fully connected")
+                space = spectral_embedding(graph, n_components=k,
+                                           random_state=self.random_state, drop_first=False)
         elif self.method == "kmeans":
             space = z
         else:

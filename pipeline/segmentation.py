@@ -7,9 +7,12 @@ between actions, so boundaries are (a) local minima of the smoothed activity bel
 threshold and (b) the two ends of every rest interval. Both stop short of the within-action
 pauses (a fist held at full extension is far from the neutral pose).
 
-Chosen by measurement against the generator's truth (see ``bench/segment_methods.py``):
-this detector reached boundary F1 0.92 at +-0.1 s on the default takes where ruptures'
-KernelCPD on the same signal reached less, at quadratic cost in the take's length.
+Chosen by measurement against the generator's truth (``python -m bench.segment_methods``):
+on the first default take this detector reaches boundary F1 0.95 at +-0.1 s in 6 ms per
+take; ruptures' KernelCPD (rbf kernel, PELT) reaches at best 0.61 on the same signal and
+0.50 on the upper-body velocities, at 0.8-2 s per take and quadratic cost in its length.
+Turning is left out of the activity on purpose: fighters turn to follow the opponent all
+through their guard, and counting it put most false boundaries inside guards (F1 0.91 -> 0.97).
 """
 
 from __future__ import annotations

@@ -1,0 +1,149 @@
+"""The features -> segment -> cluster -> metrics stages end to end, through the CLI, on
+small synthetic takes from a seed nobody tuned on, and on composed real captures."""
+
+from __future__ import annotations
+
+import copy
+import json
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from pipeline.cli import app
+from pipeline.compose import compose
+from pipeline.ingest import ingest
+from pipeline.schemas import ACTIONS_SCHEMA, SEGMENTS_SCHEMA
+from pipeline.synth.generate import generate
+
+ROOT = Path(__file__).resolve().parents[1]
+PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
+runner = CliRunner()
+
+
+def _run(*args: str) -> None:
+    result = runner.invoke(app, list(args))
+    assert result.exit_code == 0, result.output
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """Four 75-s takes (seed 31337), the whole chain through the CLI."""
+    d = tmp_path_factory.mktemp("stages")
+    params = copy.deepcopy(PARAMS)
+    params["synth"].update(seed=31337, takes=4, seconds=75)
+    (d / "params.yaml").write_text(yaml.safe_dump(params))
+    generate(params["synth"], d / "raw", d / "labels")
+    ingest(d / "raw", d / "interim")
+    p = str(d / "params.yaml")
+    _run("features", "--interim", str(d / "interim"))
+    _run("segment", "--interim", str(d / "interim"), "--labels", str(d / "labels"), "--params", p)
+    _run("cluster", "--interim", str(d / "interim"), "--labels", str(d / "labels"),
+         "--out", str(d / "curated"), "--params", p)
+    _run("metrics", "--raw", str(d / "raw"), "--interim", str(d / "interim"), "--curated",
+         str(d / "curated"), "--labels", str(d / "labels"), "--out",
+         str(d / "curated" / "metrics.json"), "--params", p)
+    return d
+
+
+def test_tables_follow_their_schemas(built):
+    segs = pq_schema(built / "interim" / "segments.parquet")
+    assert segs.names == SEGMENTS_SCHEMA.names
+    acts = pq_schema(built / "curated" / "actions.parquet")
+    assert acts.names == ACTIONS_SCHEMA.names
+    assert acts.metadata[b"schema_version"] == b"1"
+
+
+def pq_schema(path):
+    import pyarrow.parquet as pq
+
+    return pq.read_schema(path)
+
+
+def test_quality_against_the_truth(built):
+    m = json.loads((built / "curated" / "metrics.json").read_text())["by_seed_labels"]
+    three, none = m["seeds_3_per_class"], m["seeds_0_per_class"]
+    assert three["boundary_f1"] >= 0.93
+    assert none["hungarian_accuracy"] >= 0.65  # small data; the full figures are in metrics.json
+    assert three["hungarian_accuracy"] >= 0.8
+    assert three["label_accuracy"] >= 0.85
+    assert m["seeds_0_per_class"]["label_accuracy"] == 0.0  # nothing named: cluster names only
+    assert three["label_accuracy"] > m["seeds_1_per_class"]["label_accuracy"]
+
+
+def test_actions_carry_what_the_planner_needs(built):
+    acts = pd.read_parquet(built / "curated" / "actions.parquet")
+    truth = pd.concat(pd.read_parquet(p) for p in sorted((built / "raw").glob("*/truth.parquet")))
+    assert set(acts["category"]) <= {"attack", "defense", "transition", "reaction", "idle"}
+    assert set(acts["label_source"]) == {"human", "propagated"}
+    assert ((acts["confidence"] >= 0) & (acts["confidence"] <= 1)).all()
+    assert np.allclose(acts["duration_s"], acts["end_t"] - acts["start_t"])
+    attacks = acts[acts["category"] == "attack"]
+    assert set(attacks["limb"]) <= {"l_hand", "r_hand", "l_foot", "r_foot"}
+    inside = (attacks["impact_t"] >= attacks["start_t"]) & (attacks["impact_t"] <= attacks["end_t"])
+    assert inside.all()
+    assert acts[acts["category"] != "attack"]["impact_t"].isna().all()
+    # Geometry agrees with what the generator did: forward steps go forward, and so on.
+    merged = acts.merge(truth, on=["take_id", "fighter", "start_frame", "end_frame"],
+                        suffixes=("", "_true"))
+    fwd = merged[merged["label_true"] == "step_forward"]["dz"]
+    back = merged[merged["label_true"] == "step_backward"]["dz"]
+    left = merged[merged["label_true"] == "step_left"]["dx"]
+    assert len(fwd) > 5 and (fwd > 0.05).mean() > 0.9
+    assert (back < -0.05).mean() > 0.9 and (left > 0.05).mean() > 0.9
+    jabs = merged[(merged["label_true"] == "jab") & (merged["label"] == "jab")]
+    assert (jabs["limb"] == "l_hand").all()
+
+
+def test_annotated_ranges_are_segments_with_their_labels(built):
+    acts = pd.read_parquet(built / "curated" / "actions.parquet")
+    seeds = pd.read_parquet(built / "labels" / "seed_labels.parquet")
+    fps = PARAMS["synth"]["fps"]
+    for s in seeds.itertuples():
+        row = acts[(acts.take_id == s.take_id) & (acts.fighter == s.fighter)
+                   & (acts.start_frame == round(s.start_t * fps))]
+        assert len(row) == 1
+        assert row["end_frame"].iloc[0] == round(s.end_t * fps)
+        assert row["label"].iloc[0] == s.label and row["label_source"].iloc[0] == "human"
+
+
+def test_composed_real_takes_give_plausible_segments(real_dir, tmp_path):
+    raw = tmp_path / "raw"
+    compose(real_dir / "dataset-1_kick_normal_001.bvh", real_dir / "dataset-1_punch_normal_001.bvh",
+            raw / "kick_punch", distance=2.2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        compose(real_dir / "Boxing_Toes.bvh", real_dir / "Boxing_Toes.bvh", raw / "boxing_pair",
+                distance=2.0)
+        ingest(raw, tmp_path / "interim")
+    params = copy.deepcopy(PARAMS)
+    params["cluster"]["n_clusters"] = 6
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
+    p = str(tmp_path / "params.yaml")
+    _run("features", "--interim", str(tmp_path / "interim"))
+    _run("segment", "--interim", str(tmp_path / "interim"), "--labels", str(tmp_path / "none"),
+         "--params", p)
+    _run("cluster", "--interim", str(tmp_path / "interim"), "--labels", str(tmp_path / "none"),
+         "--out", str(tmp_path / "curated"), "--params", p)
+    acts = pd.read_parquet(tmp_path / "curated" / "actions.parquet")
+    assert set(acts["take_id"]) == {"kick_punch", "boxing_pair"}
+    assert (acts["duration_s"] >= 0.15 - 1e-9).all() and (acts["duration_s"] <= 5.0 + 1e-9).all()
+    assert (acts["label_source"] == "cluster").all()
+    assert acts["label"].str.startswith("cluster_").all()
+    # Boxing_Toes at 100 fps: some tens of actions in 30 s, not one long blob nor noise.
+    boxing = acts[acts["take_id"] == "boxing_pair"].groupby("fighter").size()
+    assert (boxing >= 10).all() and (boxing <= 200).all()
+    _run("metrics", "--raw", str(raw), "--interim", str(tmp_path / "interim"), "--curated",
+         str(tmp_path / "curated"), "--labels", str(tmp_path / "none"), "--out",
+         str(tmp_path / "m.json"), "--params", p)
+    assert "no truth" in json.loads((tmp_path / "m.json").read_text())["note"]
+
+
+def test_missing_inputs_are_one_line_errors(tmp_path):
+    result = runner.invoke(app, ["segment", "--interim", str(tmp_path)])
+    assert result.exit_code == 1
+    assert "no features found; run 'ringside features' first" in result.output
