@@ -46,6 +46,13 @@ def progress_bar() -> Progress:
                     transient=not sys.stderr.isatty())
 
 
+def _stage_progress(name: str, total: int):  # type: ignore[no-untyped-def]
+    """A progress bar over takes and the callback that advances it."""
+    bar = progress_bar()
+    task = bar.add_task(name, total=total, item="")
+    return bar, lambda item: bar.update(task, advance=1, item=item)
+
+
 @app.command()
 @one_line_errors
 def compose(
@@ -79,11 +86,9 @@ def ingest(
     skeletons = section(p, "skeletons")
     if strict is None:
         strict = bool(section(p, "ingest").get("strict", False))
-    total = len(discover_takes(raw))
-    with progress_bar() as bar:
-        task = bar.add_task("ingest", total=total, item="")
-        report = run_ingest(raw, out, skeletons=skeletons, strict=strict,
-                            progress=lambda name: bar.update(task, advance=1, item=name))
+    bar, advance = _stage_progress("ingest", len(discover_takes(raw)))
+    with bar:
+        report = run_ingest(raw, out, skeletons=skeletons, strict=strict, progress=advance)
     console.print(f"ingest: {report.takes_read} take(s), {report.frames} frame rows, "
                   f"{len(report.warnings)} warning(s), {len(report.failed)} failed")
     for failure in report.failed:
@@ -114,9 +119,9 @@ def synth(
             cfg[key] = value
     if not cfg:
         raise ValueError(f"{params}: no 'synth' section; the generator reads every number there")
-    with progress_bar() as bar:
-        task = bar.add_task("synth", total=int(cfg.get("takes", 0)), item="")
-        ids = generate(cfg, out, labels, progress=lambda t: bar.update(task, advance=1, item=t))
+    bar, advance = _stage_progress("synth", int(cfg.get("takes", 0)))
+    with bar:
+        ids = generate(cfg, out, labels, progress=advance)
     console.print(f"synth: {len(ids)} take(s) of {cfg['seconds']} s at {cfg['fps']} fps in {out}")
 
 
@@ -168,13 +173,6 @@ def summary(
                       f"label accuracy {v['label_accuracy']}")
     out.print(f"frames: {interim / 'frames'}/<take>.parquet; actions: {actions_path}; "
               f"quality: {metrics_path}")
-
-
-def _stage_progress(name: str, total: int):  # type: ignore[no-untyped-def]
-    """A progress bar over takes and the callback that advances it."""
-    bar = progress_bar()
-    task = bar.add_task(name, total=total, item="")
-    return bar, lambda item: bar.update(task, advance=1, item=item)
 
 
 @app.command()
