@@ -61,10 +61,29 @@ stages:
       - taxonomy
     outs:
       - data/curated/actions.parquet
+  interactions:
+    cmd: ringside interactions --interim ${data.interim} --curated data/curated
+    deps:
+      - data/curated/actions.parquet
+      - ${data.interim}/frames
+      - pipeline/interactions.py
+    params:
+      - interactions
+    outs:
+      - data/curated/responses.parquet
+      - data/curated/offense_defense.parquet
+      - data/curated/plots/delays.html
+    plots:
+      - data/curated/plots/delays.csv:
+          cache: false
+          template: stacked_delays
+          x: delay_s
+          y: count
   metrics:
     cmd: ringside metrics --raw ${data.raw} --interim ${data.interim} --curated data/curated --labels ${data.labels}
     deps:
       - data/curated/actions.parquet
+      - data/curated/responses.parquet
       - ${data.raw}
       - pipeline/metrics.py
       - pipeline/stages.py

@@ -36,6 +36,13 @@ cluster:
   alpha: 0.1
   unknown_category: transition
 
+interactions:
+  window: {before_s: 0.1, after_s: 0.15}   # a defense must start in [attack start - before, impact + after]
+  contact_m: 0.125         # striking wrist/toe this close to head, neck or torso = the strike landed
+  timing_bin_s: 0.05       # delay bins for the best timing
+  timing_min_count: 3      # a bin needs this many answers to count
+  plot_bin_s: 0.025
+
 metrics:
   boundary_margin_s: 0.1
   seed_counts: [0, 1, 3]

@@ -171,8 +171,22 @@ def summary(
         for name, v in sorted(m.get("by_seed_labels", {}).items()):
             out.print(f"  {name}: boundary F1 {v['boundary_f1']}, Hungarian {v['hungarian_accuracy']}, "
                       f"label accuracy {v['label_accuracy']}")
+    table_path = Path("data/curated/offense_defense.parquet")
+    if table_path.exists():
+        od = pd.read_parquet(table_path)
+        top = od[od["defense_label"] != "none"].sort_values("count", ascending=False).head(8)
+        t = Table(title="offense/defense: most frequent answers")
+        for col in ("attack", "defense", "count", "share", "median delay s", "success", "best timing s"):
+            t.add_column(col)
+        for r in top.itertuples():
+            best = (f"{r.best_delay_from_s:.2f}-{r.best_delay_to_s:.2f}"
+                    if pd.notna(r.best_delay_from_s) else "-")
+            t.add_row(r.attack_label, r.defense_label, str(r.count), f"{r.share:.0%}",
+                      f"{r.delay_median_s:.3f}", f"{r.success_rate:.0%}", best)
+        out.print(t)
     out.print(f"frames: {interim / 'frames'}/<take>.parquet; actions: {actions_path}; "
-              f"quality: {metrics_path}")
+              f"quality: {metrics_path}; delay plots: data/curated/plots/delays.html "
+              f"(or `dvc plots show`)")
 
 
 @app.command()
@@ -226,6 +240,26 @@ def cluster(
     counts = actions["label_source"].value_counts().to_dict()
     console.print(f"cluster: {len(actions)} actions in {actions['cluster_id'].nunique()} clusters; "
                   + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+
+
+@app.command()
+@one_line_errors
+def interactions(
+    interim: Annotated[Path, typer.Option(help="interim folder (frames)")] = Path("data/interim"),
+    curated: Annotated[Path, typer.Option(help="curated folder")] = Path("data/curated"),
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Attack -> response pairing, outcomes, the offense/defense table and delay plots."""
+    from pipeline.stages import run_interactions
+
+    cfg = section(load_params(params if params.exists() else None), "interactions")
+    n = len(list((interim / "frames").glob("*.parquet")))
+    bar, advance = _stage_progress("interactions", n)
+    with bar:
+        responses, table = run_interactions(interim, curated, cfg, advance)
+    answered = int(responses["defense_label"].notna().sum())
+    console.print(f"interactions: {len(responses)} attacks, {answered} "
+                  f"answered -> {curated / 'offense_defense.parquet'}, plots in {curated / 'plots'}")
 
 
 @app.command()

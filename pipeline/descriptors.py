@@ -52,7 +52,7 @@ def segment_geometry(features: pd.DataFrame, frames: pd.DataFrame,
 # Block weights: after standardising every column, each block's columns are scaled so the
 # block counts ``weight`` in distances, however many columns it has. Legs weigh little:
 # a fighter steps to keep range during every kind of action.
-BLOCKS: dict[str, float] = {"arms": 1.0, "torso": 1.0, "legs": 0.2, "feet_height": 0.4,
+BLOCKS: dict[str, float] = {"arms": 1.0, "torso": 1.5, "legs": 0.2, "feet_height": 0.4,
                             "height": 1.5, "path": 2.0, "turn": 0.4, "duration": 1.0}
 _BLOCK_JOINTS = {"arms": ("l_elbow", "l_wrist", "r_elbow", "r_wrist"),
                  "torso": ("head", "neck", "chest"), "legs": ("l_knee", "l_ankle", "r_knee", "r_ankle")}

@@ -66,3 +66,55 @@ def evaluate(actions: pd.DataFrame, truth: pd.DataFrame, fps: float,
         "label_accuracy": round(float(np.mean(tl_all == np.concatenate(labels))), 4),
         "frames": int(tl_all.size), "segments": int(len(actions)),
     }
+
+
+def load_truth_responses(raw: Path, take_ids: list[str]) -> pd.DataFrame | None:
+    parts = []
+    for tid in take_ids:
+        path = Path(raw) / tid / "truth_responses.parquet"
+        if not path.exists():
+            return None
+        parts.append(pd.read_parquet(path))
+    return pd.concat(parts, ignore_index=True) if parts else None
+
+
+def _shares(responses: pd.DataFrame) -> pd.Series:
+    r = responses.assign(defense=responses["defense_label"].fillna("none"))
+    counts = r.groupby(["attack_label", "defense"]).size()
+    return counts / counts.groupby(level=0).transform("sum")
+
+
+def interaction_quality(responses: pd.DataFrame, truth: pd.DataFrame,
+                        tolerance_s: float = 0.1) -> dict[str, Any]:
+    """How well the responses recover the true attack/defense pairs and the table's shares."""
+    found = named = 0
+    errors = []
+    pairs = truth[truth["defense_label"].notna()]
+    by_key = {k: g for k, g in responses.groupby(["take_id", "attacker"])}
+    for t in pairs.itertuples():
+        cand = by_key.get((t.take_id, t.attacker))
+        if cand is None or cand.empty:
+            continue
+        gap = (cand["attack_start_t"] - t.attack_start_t).abs()
+        if gap.min() > tolerance_s:
+            continue
+        p = cand.loc[gap.idxmin()]
+        if pd.isna(p["defense_label"]):
+            continue
+        found += 1
+        if p["defense_label"] == t.defense_label:
+            named += 1
+            errors.append(abs(float(p["delay_s"]) - float(t.delay_s)))
+    true_sh, pred_sh = _shares(truth), _shares(responses)
+    keys = true_sh.index.union(pred_sh.index)
+    diff = (true_sh.reindex(keys, fill_value=0) - pred_sh.reindex(keys, fill_value=0)).abs()
+    worst = diff.idxmax() if len(diff) else None
+    outcomes = responses["outcome"].value_counts().to_dict()
+    return {
+        "true_pairs": int(len(pairs)), "pairs_found_share": round(found / max(len(pairs), 1), 4),
+        "defense_named_right_share": round(named / max(found, 1), 4),
+        "median_delay_error_s": round(float(np.median(errors)), 4) if errors else None,
+        "max_share_error": round(float(diff.max()), 4) if len(diff) else None,
+        "max_share_error_at": " / ".join(worst) if worst is not None else None,
+        "outcomes": {k: int(v) for k, v in sorted(outcomes.items())},
+    }

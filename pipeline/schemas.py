@@ -65,6 +65,10 @@ TRUTH_RESPONSES_SCHEMA = _schema("truth_responses", [
     pa.field("defense_label", pa.string(), nullable=True),
     pa.field("delay_s", pa.float64(), nullable=True),
     pa.field("outcome", pa.string(), nullable=False),
+    # What the generator drew; differs from defense_label when a defense began too late to
+    # be seen before the strike landed (then defense_label is null).
+    pa.field("sampled_defense_label", pa.string(), nullable=True),
+    pa.field("sampled_delay_s", pa.float64(), nullable=True),
 ])
 
 # Human-style labels written before the annotation store exists (issue #6 replaces it).
@@ -109,3 +113,32 @@ def table_from_frame(df: pd.DataFrame, schema: pa.Schema) -> pa.Table:
     """A pandas frame as a table of exactly ``schema`` (columns in order, types cast)."""
     check_columns(pa.Table.from_pandas(df.iloc[:0], preserve_index=False), schema, "table")
     return pa.Table.from_pandas(df[schema.names], schema=schema, preserve_index=False)
+
+RESPONSES_SCHEMA = _schema("responses", [
+    pa.field("take_id", pa.string(), nullable=False),
+    pa.field("attacker", pa.string(), nullable=False),
+    pa.field("attack_segment_id", pa.int32(), nullable=False),
+    pa.field("attack_label", pa.string(), nullable=False),
+    pa.field("attack_start_t", pa.float64(), nullable=False),
+    pa.field("impact_t", pa.float64(), nullable=False),
+    pa.field("defender", pa.string(), nullable=False),
+    pa.field("defense_segment_id", pa.int32(), nullable=True),
+    pa.field("defense_label", pa.string(), nullable=True),
+    pa.field("delay_s", pa.float64(), nullable=True),
+    pa.field("closest_m", pa.float64(), nullable=False),
+    pa.field("outcome", pa.string(), nullable=False),
+])
+
+OFFENSE_DEFENSE_SCHEMA = _schema("offense_defense", [
+    pa.field("attack_label", pa.string(), nullable=False),
+    pa.field("defense_label", pa.string(), nullable=False),
+    pa.field("count", pa.int64(), nullable=False),
+    pa.field("share", pa.float64(), nullable=False),
+    pa.field("success_rate", pa.float64(), nullable=False),
+    pa.field("delay_p10_s", pa.float64(), nullable=True),
+    pa.field("delay_median_s", pa.float64(), nullable=True),
+    pa.field("delay_p90_s", pa.float64(), nullable=True),
+    pa.field("best_delay_from_s", pa.float64(), nullable=True),
+    pa.field("best_delay_to_s", pa.float64(), nullable=True),
+    pa.field("best_delay_success_rate", pa.float64(), nullable=True),
+])

@@ -15,10 +15,17 @@ import pyarrow.parquet as pq
 
 from pipeline.actions import build_actions, segment_take
 from pipeline.features import take_features
+from pipeline.interactions import delay_figure, delay_histogram, offense_defense, take_responses
 from pipeline.io import write_json, write_table
 from pipeline.labels import first_per_label, load_labels
-from pipeline.metrics import evaluate, load_truth
-from pipeline.schemas import ACTIONS_SCHEMA, SEGMENTS_SCHEMA, table_from_frame
+from pipeline.metrics import evaluate, interaction_quality, load_truth, load_truth_responses
+from pipeline.schemas import (
+    ACTIONS_SCHEMA,
+    OFFENSE_DEFENSE_SCHEMA,
+    RESPONSES_SCHEMA,
+    SEGMENTS_SCHEMA,
+    table_from_frame,
+)
 
 Progress = Callable[[str], None] | None
 
@@ -100,6 +107,40 @@ def run_cluster(interim: Path, labels_dir: Path, curated: Path, cfg: Mapping[str
     return actions
 
 
+def run_interactions(interim: Path, curated: Path, cfg: Mapping[str, Any],
+                     progress: Progress = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """actions + frames -> responses.parquet, offense_defense.parquet and the delay plots
+    (plots/delays.csv for ``dvc plots show``, plots/delays.html to open in a browser)."""
+    path = Path(curated) / "actions.parquet"
+    if not path.exists():
+        raise StageError(f"{path}: not there; run 'ringside cluster' first")
+    actions = pd.read_parquet(path)
+    parts = []
+    for take_id, acts in actions.groupby("take_id", sort=True):
+        frames = pd.read_parquet(Path(interim) / "frames" / f"{take_id}.parquet")
+        parts.append(take_responses(acts, frames, cfg))
+        if progress:
+            progress(str(take_id))
+    responses = pd.concat(parts, ignore_index=True) if parts else take_responses(
+        actions.iloc[:0], pd.DataFrame({"fighter": []}), cfg)
+    table = offense_defense(responses, cfg)
+    write_table(table_from_frame(responses, RESPONSES_SCHEMA), Path(curated) / "responses.parquet")
+    write_table(table_from_frame(table, OFFENSE_DEFENSE_SCHEMA),
+                Path(curated) / "offense_defense.parquet")
+    plots = Path(curated) / "plots"
+    plots.mkdir(parents=True, exist_ok=True)
+    hist = delay_histogram(responses, float(cfg.get("plot_bin_s", 0.025)))
+    from pipeline.io import atomic_writer
+
+    with atomic_writer(plots / "delays.csv", "w") as fh:
+        hist.to_csv(fh, index=False, lineterminator="\n")
+    html = delay_figure(responses, table, float(cfg.get("plot_bin_s", 0.025))).to_html(
+        include_plotlyjs=True, full_html=True, div_id="delays")  # opens offline
+    with atomic_writer(plots / "delays.html", "w") as fh:
+        fh.write(html)
+    return responses, table
+
+
 def run_metrics(raw: Path, interim: Path, curated: Path, labels_dir: Path,
                 params: Mapping[str, Any], out: Path) -> dict[str, Any]:
     """Quality figures against the truth, for the labels as they are and for the first
@@ -126,5 +167,10 @@ def run_metrics(raw: Path, interim: Path, curated: Path, labels_dir: Path,
                              params.get("taxonomy", {}), fps)
         by_count[f"seeds_{int(k)}_per_class"] = evaluate(acts, truth, any_fps, margin)
     result["by_seed_labels"] = by_count
+    responses_path = Path(curated) / "responses.parquet"
+    true_responses = load_truth_responses(raw, take_ids)
+    if responses_path.exists() and true_responses is not None:
+        result["interactions"] = interaction_quality(pd.read_parquet(responses_path),
+                                                     true_responses)
     write_json(result, out)
     return result

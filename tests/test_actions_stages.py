@@ -147,3 +147,29 @@ def test_missing_inputs_are_one_line_errors(tmp_path):
     result = runner.invoke(app, ["segment", "--interim", str(tmp_path)])
     assert result.exit_code == 1
     assert "no features found; run 'ringside features' first" in result.output
+
+
+def test_interactions_recover_the_true_answers(built):
+    _run("interactions", "--interim", str(built / "interim"), "--curated", str(built / "curated"),
+         "--params", str(built / "params.yaml"))
+    _run("metrics", "--raw", str(built / "raw"), "--interim", str(built / "interim"), "--curated",
+         str(built / "curated"), "--labels", str(built / "labels"), "--out",
+         str(built / "curated" / "metrics2.json"), "--params", str(built / "params.yaml"))
+    q = json.loads((built / "curated" / "metrics2.json").read_text())["interactions"]
+    assert q["true_pairs"] > 40
+    assert q["defense_named_right_share"] >= 0.9
+    assert q["median_delay_error_s"] <= 0.05
+    assert q["pairs_found_share"] >= 0.65  # short of the 0.9 goal: see the issue notes
+    table = pd.read_parquet(built / "curated" / "offense_defense.parquet")
+    shares = table.groupby("attack_label")["share"].sum()
+    assert np.allclose(shares, 1.0)
+    answered = table[table["defense_label"] != "none"]
+    assert (answered["delay_p10_s"] <= answered["delay_median_s"]).all()
+    assert (answered["delay_median_s"] <= answered["delay_p90_s"]).all()
+    assert ((table["success_rate"] >= 0) & (table["success_rate"] <= 1)).all()
+    plots = built / "curated" / "plots"
+    hist = pd.read_csv(plots / "delays.csv")
+    assert set(hist.columns) == {"attack", "defense", "delay_s", "count"}
+    assert hist["count"].sum() == int(pd.read_parquet(built / "curated" / "responses.parquet")
+                                      ["delay_s"].notna().sum())
+    assert "plotly" in (plots / "delays.html").read_text()[:5000].lower()

@@ -126,21 +126,37 @@ def test_responses_point_at_true_segments(long_take):
 
 
 def test_delays_follow_the_configured_distributions(long_take):
-    resp = long_take["responses"].dropna(subset=["delay_s"])
+    resp = long_take["responses"].dropna(subset=["sampled_delay_s"])
     table = CFG["offense_defense"]
-    # Each delay through its own pair's CDF: together they must be uniform on [0, 1].
+    # Each drawn delay through its own pair's CDF: together they must be uniform on [0, 1].
     u = [delay_distribution(table[a][d]).cdf(x)
-         for a, d, x in zip(resp["attack_label"], resp["defense_label"], resp["delay_s"], strict=True)]
+         for a, d, x in zip(resp["attack_label"], resp["sampled_defense_label"],
+                            resp["sampled_delay_s"], strict=True)]
     assert len(u) > 150
     assert stats.kstest(u, "uniform").pvalue > 0.01
     # and pair by pair where there are enough samples
-    for (a, d), g in resp.groupby(["attack_label", "defense_label"]):
+    for (a, d), g in resp.groupby(["attack_label", "sampled_defense_label"]):
         if len(g) >= 25:
-            assert stats.kstest(g["delay_s"], delay_distribution(table[a][d]).cdf).pvalue > 0.001
+            assert stats.kstest(g["sampled_delay_s"], delay_distribution(table[a][d]).cdf).pvalue > 0.001
+
+
+def test_invisible_defenses_are_not_in_the_visible_truth(long_take):
+    resp = long_take["responses"]
+    shown = resp["defense_label"].notna()
+    # What the capture shows is what was drawn, except defenses begun too late to be seen.
+    assert (resp.loc[shown, "defense_label"] == resp.loc[shown, "sampled_defense_label"]).all()
+    hidden = resp[~shown & resp["sampled_defense_label"].notna()]
+    assert (hidden["outcome"] == "hit").all()
+    impact = {a: REPERTOIRE[a].impact * REPERTOIRE[a].duration_s for a in REPERTOIRE
+              if REPERTOIRE[a].impact}
+    # (durations vary +-20%, so compare against the earliest possible impact time)
+    late = hidden["sampled_delay_s"] > hidden["attack_label"].map(impact) * 0.8 - CFG["min_segment_s"]
+    assert late.all()
 
 
 def test_defense_shares_follow_the_table(long_take):
-    resp = long_take["responses"].fillna({"defense_label": "none"})
+    resp = long_take["responses"].fillna({"sampled_defense_label": "none"})
+    resp = resp.assign(defense_label=resp["sampled_defense_label"])
     for attack, g in resp.groupby("attack_label"):
         n = len(g)
         for defense, pair in CFG["offense_defense"][attack].items():

@@ -55,10 +55,14 @@ class Segment:
 
 @dataclass
 class Response:
+    """One attack's answer as the capture shows it, and what the generator drew."""
+
     attack: Segment
     defense: Segment | None
     delay_s: float | None
     outcome: str
+    sampled_defense: str | None = None  # drawn from the table ('none' -> None)
+    sampled_delay_s: float | None = None
 
 
 class Director:
@@ -225,9 +229,10 @@ class Director:
         shares = np.array([table[n]["share"] for n in names], dtype=float)
         choice = names[int(rng.choice(len(names), p=shares / shares.sum()))]
         impact_in = seg.impact_t - t
+        # Thrown from too far, a strike cannot land whatever the defender does.
+        out_of_reach = dist - reach > cfg["max_step_in_m"]
         if choice == "none":
-            if dist - reach > cfg["max_step_in_m"]:
-                # Thrown from too far: nobody answers and nothing lands.
+            if out_of_reach:
                 seg.aim = {"mode": "seen", "seen_t": t, "deflect": None}
                 self.responses.append(Response(seg, None, None, "no_response"))
             else:
@@ -235,17 +240,22 @@ class Director:
             return
         pair = table[choice]
         d = float(delay_distribution(pair).rvs(random_state=rng))
+        late = d > impact_in - cfg["defense_lead_s"][choice] and not out_of_reach
+        if late and impact_in - d < cfg["min_segment_s"]:
+            # Begun too late to be seen before the strike lands: the capture shows no answer.
+            self.land(seg, o, None, None, sampled=(choice, d))
+            return
         self.cut_for(o, t + d)
         defense = self.add(o, choice, t + d)
-        late = d > impact_in - cfg["defense_lead_s"][choice]
         if late:
-            self.land(seg, o, defense, d)
+            self.land(seg, o, defense, d, sampled=(choice, d))
         else:
             seg.aim = {"mode": "seen", "seen_t": t + d, "deflect": choice}
-            self.responses.append(Response(seg, defense, d, "avoided"))
+            self.responses.append(Response(seg, defense, d, "avoided", choice, d))
             self.counter_ready[o] = True
 
-    def land(self, seg: Segment, o: str, defense: Segment | None, delay: float | None) -> None:
+    def land(self, seg: Segment, o: str, defense: Segment | None, delay: float | None,
+             sampled: tuple[str, float] | None = None) -> None:
         """The strike lands: the defender's action is cut at impact by a reaction."""
         assert seg.impact_t is not None
         seg.aim = {"mode": "track"}
@@ -253,7 +263,8 @@ class Director:
         heavy = seg.label in self.cfg["heavy_attacks"] and self.rng.random() < self.cfg["p_stagger"]
         reaction = "stagger" if heavy else ("head_hit" if seg.spec.target == "head" else "body_hit")
         self.add(o, reaction, seg.impact_t)
-        self.responses.append(Response(seg, defense, delay, "hit"))
+        self.responses.append(Response(seg, defense, delay, "hit",
+                                       *(sampled if sampled is not None else (None, None))))
 
 
 def delay_distribution(pair: dict[str, float]) -> Any:

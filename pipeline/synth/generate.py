@@ -111,7 +111,9 @@ def truth_tables(director: Director, tid: str, fps: float, n: int) -> tuple[pa.T
                 ("defender", "B" if r.attack.fighter == "A" else "A"),
                 ("defense_segment_id", r.defense.segment_id if defense_ok else None),
                 ("defense_label", r.defense.label if defense_ok else None),
-                ("delay_s", r.delay_s if defense_ok else None), ("outcome", r.outcome)):
+                ("delay_s", r.delay_s if defense_ok else None), ("outcome", r.outcome),
+                ("sampled_defense_label", r.sampled_defense),
+                ("sampled_delay_s", r.sampled_delay_s)):
             rrows[name].append(value)
     return truth, pa.Table.from_pydict(rrows, schema=TRUTH_RESPONSES_SCHEMA)
 
