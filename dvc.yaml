@@ -7,7 +7,28 @@ stages:
       - pipeline/synth
       - pipeline/bvh.py
     params:
-      - synth
+      - synth.seed
+      - synth.takes
+      - synth.seconds
+      - synth.fps
+      - synth.seed_labels_per_class
+      - synth.performers
+      - synth.duration_variation
+      - synth.amplitude_variation
+      - synth.min_segment_s
+      - synth.guard_s
+      - synth.range_m
+      - synth.reach_m
+      - synth.max_step_in_m
+      - synth.p_attack
+      - synth.p_counter
+      - synth.p_stagger
+      - synth.heavy_attacks
+      - synth.attack_weights
+      - synth.transition_weights
+      - synth.defense_lead_s
+      - synth.offense_defense
+      - synth.body
     outs:
       - data/raw
       - ${data.labels}/seed_labels.parquet
@@ -43,7 +64,13 @@ stages:
       - pipeline/actions.py
       - pipeline/labels.py
     params:
-      - segment
+      - segment.threshold
+      - segment.rest_ratio
+      - segment.min_rest_s
+      - segment.min_segment_s
+      - segment.max_segment_s
+      - segment.smooth_s
+      - segment.activity
     outs:
       - ${data.interim}/segments.parquet
   cluster:
@@ -57,7 +84,17 @@ stages:
       - pipeline/descriptors.py
       - pipeline/actions.py
     params:
-      - cluster
+      - cluster.n_clusters
+      - cluster.k_range
+      - cluster.pca_variance
+      - cluster.method
+      - cluster.affinity_neighbors
+      - cluster.samples
+      - cluster.seed
+      - cluster.propagation
+      - cluster.n_neighbors
+      - cluster.alpha
+      - cluster.unknown_category
       - taxonomy
     outs:
       - data/curated/actions.parquet
@@ -68,7 +105,11 @@ stages:
       - ${data.interim}/frames
       - pipeline/interactions.py
     params:
-      - interactions
+      - interactions.window
+      - interactions.contact_m
+      - interactions.timing_bin_s
+      - interactions.timing_min_count
+      - interactions.plot_bin_s
     outs:
       - data/curated/responses.parquet
       - data/curated/offense_defense.parquet
@@ -88,9 +129,26 @@ stages:
       - pipeline/metrics.py
       - pipeline/stages.py
     params:
-      - segment
-      - cluster
-      - metrics
+      - segment.threshold
+      - segment.rest_ratio
+      - segment.min_rest_s
+      - segment.min_segment_s
+      - segment.max_segment_s
+      - segment.smooth_s
+      - segment.activity
+      - cluster.n_clusters
+      - cluster.k_range
+      - cluster.pca_variance
+      - cluster.method
+      - cluster.affinity_neighbors
+      - cluster.samples
+      - cluster.seed
+      - cluster.propagation
+      - cluster.n_neighbors
+      - cluster.alpha
+      - cluster.unknown_category
+      - metrics.boundary_margin_s
+      - metrics.seed_counts
     metrics:
       - data/curated/metrics.json:
           cache: false

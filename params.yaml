@@ -4,6 +4,7 @@ data:
                            # Point at your own captures (another folder) to ingest those.
   interim: data/interim
   labels: data/labels
+  jobs: 2                  # processes for per-take stages (ingest, features); 1 = no pool
 
 ingest:
   strict: false            # true: the first bad take fails the stage instead of being reported

@@ -88,7 +88,8 @@ def ingest(
         strict = bool(section(p, "ingest").get("strict", False))
     bar, advance = _stage_progress("ingest", len(discover_takes(raw)))
     with bar:
-        report = run_ingest(raw, out, skeletons=skeletons, strict=strict, progress=advance)
+        report = run_ingest(raw, out, skeletons=skeletons, strict=strict, progress=advance,
+                            jobs=int(section(p, "data").get("jobs", 1)))
     console.print(f"ingest: {report.takes_read} take(s), {report.frames} frame rows, "
                   f"{len(report.warnings)} warning(s), {len(report.failed)} failed")
     for failure in report.failed:
@@ -194,13 +195,15 @@ def summary(
 def features(
     interim: Annotated[Path, typer.Option(help="interim folder (frames/ in, features/ out)")] = Path(
         "data/interim"),
+    params: ParamsOpt = Path("params.yaml"),
 ) -> None:
     """Per-frame kinematic and opponent-relative features of every take."""
     from pipeline.stages import run_features
 
+    jobs = int(section(load_params(params if params.exists() else None), "data").get("jobs", 1))
     bar, advance = _stage_progress("features", len(list((interim / "frames").glob("*.parquet"))))
     with bar:
-        done = run_features(interim, advance)
+        done = run_features(interim, advance, jobs=jobs)
     console.print(f"features: {len(done)} take(s) -> {interim / 'features'}")
 
 

@@ -7,6 +7,7 @@ translation. Both fighters are resampled to one rate so opponent-relative featur
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from collections.abc import Callable, Mapping
@@ -19,6 +20,7 @@ import pyarrow as pa
 
 from pipeline.bvh import BVHError, BVHWarning, Motion, read_bvh
 from pipeline.io import write_json, write_table
+from pipeline.parallel import map_takes
 from pipeline.schemas import FRAMES_SCHEMA
 from pipeline.skeleton import (
     CANONICAL_JOINTS,
@@ -191,7 +193,7 @@ def ingest_one(folder: Path, frames_dir: Path,
 
 
 def ingest(raw: Path, out: Path, *, skeletons: Mapping[str, Mapping[str, str]] | None = None,
-           strict: bool = False,
+           strict: bool = False, jobs: int = 1,
            progress: Callable[[str], None] | None = None) -> IngestReport:
     """Ingest every take under ``raw`` into ``out/frames``; writes ``out/ingest_report.json``.
 
@@ -204,19 +206,19 @@ def ingest(raw: Path, out: Path, *, skeletons: Mapping[str, Mapping[str, str]] |
     frames_dir = Path(out) / "frames"
     frames_dir.mkdir(parents=True, exist_ok=True)
     report = IngestReport()
-    for folder in folders:
-        try:
-            rows, notes = ingest_one(folder, frames_dir, skeletons)
-        except TAKE_ERRORS as exc:
+    work = functools.partial(ingest_one, frames_dir=frames_dir, skeletons=skeletons)
+    results = map_takes(work, folders, jobs=jobs, names=[f.name for f in folders],
+                        catch=TAKE_ERRORS, progress=progress)
+    for folder, result in zip(folders, results, strict=True):
+        if isinstance(result, BaseException):
             if strict:
-                raise
-            report.failed.append({"take": folder.name, "error": str(exc)})
+                raise result
+            report.failed.append({"take": folder.name, "error": str(result)})
         else:
+            rows, notes = result
             report.takes_read += 1
             report.frames += rows
             report.warnings.extend(notes)
-        if progress is not None:
-            progress(folder.name)
     # Frames of takes that no longer exist (or now fail) would be read downstream: remove them.
     keep = {f.name for f in folders} - {f["take"] for f in report.failed}
     for stale in frames_dir.glob("*.parquet"):

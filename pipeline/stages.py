@@ -5,6 +5,7 @@ Each ``run_*`` is what one ``ringside`` subcommand (one DVC stage) does.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -19,6 +20,7 @@ from pipeline.interactions import delay_figure, delay_histogram, offense_defense
 from pipeline.io import write_json, write_table
 from pipeline.labels import first_per_label, load_labels
 from pipeline.metrics import evaluate, interaction_quality, load_truth, load_truth_responses
+from pipeline.parallel import map_takes
 from pipeline.schemas import (
     ACTIONS_SCHEMA,
     OFFENSE_DEFENSE_SCHEMA,
@@ -45,16 +47,18 @@ def _fps(t: np.ndarray) -> float:
     return 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else 60.0
 
 
-def run_features(interim: Path, progress: Progress = None) -> list[str]:
+def _features_of(path: Path, out_dir: Path) -> str:
+    write_table(take_features(pd.read_parquet(path)), out_dir / path.name)
+    return path.stem
+
+
+def run_features(interim: Path, progress: Progress = None, jobs: int = 1) -> list[str]:
     """frames/<take>.parquet -> features/<take>.parquet for every take."""
     out_dir = Path(interim) / "features"
     out_dir.mkdir(parents=True, exist_ok=True)
-    done = []
-    for path in _take_files(Path(interim) / "frames", "frames", "ringside ingest"):
-        write_table(take_features(pd.read_parquet(path)), out_dir / path.name)
-        done.append(path.stem)
-        if progress:
-            progress(path.stem)
+    paths = _take_files(Path(interim) / "frames", "frames", "ringside ingest")
+    done = [str(r) for r in map_takes(functools.partial(_features_of, out_dir=out_dir), paths,
+                                      jobs=jobs, names=[p.stem for p in paths], progress=progress)]
     for stale in out_dir.glob("*.parquet"):
         if stale.stem not in done:
             stale.unlink()
