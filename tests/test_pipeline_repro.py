@@ -1,0 +1,101 @@
+"""The DVC pipeline, end to end, in a throwaway copy of the repository (git + dvc)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+STAGES = ["synth", "ingest", "features", "segment", "cluster", "interactions", "metrics"]
+
+
+def _sh(cwd: Path, *cmd: str) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}",
+           "DVC_NO_ANALYTICS": "1", "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t",
+           "GIT_COMMITTER_NAME": "t", "GIT_COMMITTER_EMAIL": "t@t"}
+    return subprocess.run(list(cmd), cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
+
+
+def _copy_repo(dest: Path, seed: int = 99) -> Path:
+    """The tracked files of this repository (no data, no venv), with tiny synthetic data."""
+    files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True,
+                           check=True).stdout.split()
+    for f in files:
+        if f == "dvc.lock" or not (ROOT / f).is_file():
+            continue
+        (dest / f).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / f, dest / f)
+    params = yaml.safe_load((dest / "params.yaml").read_text())
+    params["synth"].update(seed=seed, takes=2, seconds=20)
+    params["data"]["jobs"] = 1
+    (dest / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    assert _sh(dest, "git", "init", "-q").returncode == 0
+    assert _sh(dest, "git", "add", "-A").returncode == 0
+    assert _sh(dest, "git", "commit", "-qm", "copy").returncode == 0
+    return dest
+
+
+def _repro(repo: Path) -> str:
+    proc = _sh(repo, str(BIN / "dvc"), "repro")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return proc.stdout + proc.stderr
+
+
+def _ran(log: str) -> set[str]:
+    return {s for s in STAGES if f"Running stage '{s}'" in log}
+
+
+@pytest.fixture(scope="module")
+def repo(tmp_path_factory):
+    if shutil.which("git") is None:
+        pytest.fail("git is needed for the DVC pipeline test")
+    r = _copy_repo(tmp_path_factory.mktemp("repo"))
+    log = _repro(r)
+    assert _ran(log) == set(STAGES)
+    return r
+
+
+def test_status_clean_and_second_run_does_nothing(repo):
+    assert _sh(repo, str(BIN / "dvc"), "status", "-q").returncode == 0
+    log = _repro(repo)
+    assert _ran(log) == set()
+    for stage in STAGES:
+        assert f"Stage '{stage}' didn't change, skipping" in log
+
+
+def test_two_fresh_runs_give_the_same_bytes(repo, tmp_path):
+    other = _copy_repo(tmp_path / "again")
+    _repro(other)
+    assert (other / "dvc.lock").read_text() == (repo / "dvc.lock").read_text()
+
+
+def test_metrics_and_plots_need_no_code(repo):
+    shown = _sh(repo, str(BIN / "dvc"), "metrics", "show")
+    assert shown.returncode == 0 and "boundary_f1" in shown.stdout
+    plots = _sh(repo, str(BIN / "dvc"), "plots", "show", "-o", "plots_out")
+    assert plots.returncode == 0 and (repo / "plots_out" / "index.html").exists()
+
+
+def test_a_new_seed_reruns_everything(repo, tmp_path):
+    other = _copy_repo(tmp_path / "seeded")
+    _repro(other)
+    params = yaml.safe_load((other / "params.yaml").read_text())
+    params["synth"]["seed"] = 12345
+    (other / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    assert _ran(_repro(other)) == set(STAGES)
+
+
+def test_a_segmentation_parameter_reruns_only_what_follows(repo, tmp_path):
+    other = _copy_repo(tmp_path / "tuned")
+    _repro(other)
+    params = yaml.safe_load((other / "params.yaml").read_text())
+    params["segment"]["threshold"] = 0.45
+    (other / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    assert _ran(_repro(other)) == {"segment", "cluster", "interactions", "metrics"}
