@@ -172,6 +172,39 @@ def bench_actions(runs: int) -> dict:
     return out
 
 
+def bench_pipeline() -> dict:
+    """`dvc repro` of the default data in a throwaway copy of the repository, stage by stage."""
+    import shutil
+
+    root = Path(__file__).resolve().parents[1]
+    bin_dir = Path(sys.executable).parent
+    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}",
+           "GIT_AUTHOR_NAME": "b", "GIT_AUTHOR_EMAIL": "b@b", "GIT_COMMITTER_NAME": "b",
+           "GIT_COMMITTER_EMAIL": "b@b"}
+    stages = ["synth", "ingest", "features", "segment", "cluster", "interactions", "metrics"]
+    out: dict = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        repo = Path(tmp) / "repo"
+        files = subprocess.run(["git", "ls-files"], cwd=root, capture_output=True, text=True,
+                               check=True).stdout.split()
+        for f in files:
+            if f != "dvc.lock" and (root / f).is_file():
+                (repo / f).parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(root / f, repo / f)
+        for cmd in (["git", "init", "-q"], ["git", "add", "-A"], ["git", "commit", "-qm", "b"]):
+            subprocess.run(cmd, cwd=repo, env=env, check=True, capture_output=True)
+        total = 0.0
+        for stage in stages:
+            t0 = time.perf_counter()
+            subprocess.run([str(bin_dir / "dvc"), "repro", "-s", stage], cwd=repo, env=env,
+                           check=True, capture_output=True)
+            out[f"{stage}_s"] = round(time.perf_counter() - t0, 2)
+            total += out[f"{stage}_s"]
+    out["total_s"] = round(total, 2)
+    out["goal_s"] = 180.0
+    return out
+
+
 def main() -> None:
     runs = int(os.environ.get("BENCH_RUNS", "7"))
     results: dict = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0]},
@@ -182,11 +215,13 @@ def main() -> None:
         results["synth"] = bench_synth(max(3, runs // 2))
     with console.status("features + segment + cluster, 10 and 20 minutes"):
         results["actions"] = bench_actions(3)
+    with console.status("dvc repro of the default data, stage by stage"):
+        results["pipeline"] = bench_pipeline()
     RESULTS.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
     table = Table(title="Ringside bench (medians)")
     table.add_column("figure")
     table.add_column("value", justify="right")
-    for group in ("bvh", "synth", "actions"):
+    for group in ("bvh", "synth", "actions", "pipeline"):
         for key, value in results[group].items():
             table.add_row(f"{group}.{key}", str(value))
     console.print(table)

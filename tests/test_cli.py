@@ -35,3 +35,30 @@ def test_bad_input_is_one_line_and_exit_1(tmp_path):
     assert len(lines) == 1, proc.stderr
     assert "error:" in lines[0] and "line 4" in lines[0] and "OFFSET" in lines[0]
     assert "Traceback" not in proc.stderr
+
+
+def test_bad_take_is_reported_in_the_summary_and_the_rest_goes_on(real_dir, tmp_path):
+    raw, interim = tmp_path / "raw", tmp_path / "interim"
+    result = runner.invoke(app, ["compose", "--a", str(real_dir / "dataset-1_kick_normal_001.bvh"),
+                                 "--b", str(real_dir / "dataset-1_punch_normal_001.bvh"),
+                                 "--out", str(raw / "good")])
+    assert result.exit_code == 0
+    (raw / "bad").mkdir()
+    (raw / "bad" / "take.yaml").write_text("fighters: {A: {file: A.bvh}, B: {file: A.bvh}}\n")
+    (raw / "bad" / "A.bvh").write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n")
+    result = runner.invoke(app, ["ingest", "--raw", str(raw), "--out", str(interim)])
+    assert result.exit_code == 0, result.output
+    assert "1 failed" in result.output and "skipped bad" in result.output
+    assert runner.invoke(app, ["features", "--interim", str(interim)]).exit_code == 0
+    assert (interim / "features" / "good.parquet").exists()
+    assert not (interim / "features" / "bad.parquet").exists()
+    summary = runner.invoke(app, ["summary", "--raw", str(raw), "--interim", str(interim)])
+    assert summary.exit_code == 0 and "failed bad" in summary.output
+
+
+def test_empty_selection_is_a_clear_message(tmp_path):
+    (tmp_path / "raw").mkdir()
+    result = runner.invoke(app, ["ingest", "--raw", str(tmp_path / "raw"), "--out",
+                                 str(tmp_path / "i")])
+    assert result.exit_code == 1
+    assert "no take folders found" in result.output and "Traceback" not in result.output
