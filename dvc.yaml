@@ -70,6 +70,9 @@ stages:
       - segment.min_segment_s
       - segment.max_segment_s
       - segment.smooth_s
+      - segment.cut_ratio
+      - segment.cut_min_speed
+      - segment.cut_max_deviation
       - segment.activity
     outs:
       - ${data.interim}/segments.parquet
@@ -135,6 +138,9 @@ stages:
       - segment.min_segment_s
       - segment.max_segment_s
       - segment.smooth_s
+      - segment.cut_ratio
+      - segment.cut_min_speed
+      - segment.cut_max_deviation
       - segment.activity
       - cluster.n_clusters
       - cluster.k_range

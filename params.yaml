@@ -22,6 +22,9 @@ segment:
   min_segment_s: 0.15
   max_segment_s: 5.0       # longer segments are split at their quietest point
   smooth_s: 0.05
+  cut_ratio: 0.3           # root speed collapsing below this share within 3 frames ...
+  cut_min_speed: 0.4       # ... from above this (m/s) ...
+  cut_max_deviation: 0.05  # ... with the upper body this close to neutral (m): a cut action
   activity: {pose_weight: 5.0, root_weight: 0.7, yaw_weight: 0.0, pelvis_weight: 5.0}  # turning to follow the opponent is part of the guard
 
 cluster:

@@ -17,6 +17,7 @@ from pipeline.descriptors import descriptors, segment_geometry
 from pipeline.segmentation import (
     BoundaryDetector,
     HumanEdit,
+    activity_components,
     activity_signal,
     apply_human,
     segments_from_boundaries,
@@ -43,7 +44,9 @@ def segment_take(features: pd.DataFrame, labels: pd.DataFrame, cfg: Mapping[str,
         feats = feats.sort_values("frame").reset_index(drop=True)
         take_id = str(feats["take_id"].iloc[0])
         signal = activity_signal(feats, **act_cfg)
-        detector = BoundaryDetector(fps=fps, **det_cfg).fit(signal)
+        parts_of = activity_components(feats)
+        detector = BoundaryDetector(fps=fps, **det_cfg).fit(
+            signal, speed=parts_of["root"], pose_deviation=parts_of["deviation"])
         edit = human_edits(labels, take_id, str(fighter), fps)
         gap = max(1, int(round(detector.min_segment_s * fps)))
         b, conf, src = apply_human(detector.boundaries_, detector.confidence_, edit, len(feats), gap)

@@ -11,6 +11,9 @@ Chosen by measurement against the generator's truth (``python -m bench.segment_m
 on the first default take this detector reaches boundary F1 0.95 at +-0.1 s in 6 ms per
 take; ruptures' KernelCPD (rbf kernel, PELT) reaches at best 0.61 on the same signal and
 0.50 on the upper-body velocities, at 0.8-2 s per take and quadratic cost in its length.
+A third kind of boundary: the root speed collapsing within a few frames while the upper body
+is near its neutral pose, which is how a defense cutting a step short looks (F1 0.974 ->
+0.985 on the default takes; the deviation gate keeps out the end of a strike's step-in).
 Turning is left out of the activity on purpose: fighters turn to follow the opponent all
 through their guard, and counting it put most false boundaries inside guards (F1 0.91 -> 0.97).
 """
@@ -33,22 +36,31 @@ UPPER_BODY = ("spine", "chest", "neck", "head", "l_shoulder", "l_elbow", "l_wris
               "r_shoulder", "r_elbow", "r_wrist")
 
 
-def activity_signal(features: pd.DataFrame, *, pose_weight: float = 5.0,
-                    root_weight: float = 0.7, yaw_weight: float = 0.5,
-                    pelvis_weight: float = 5.0) -> np.ndarray:
-    """One fighter's per-frame activity (arbitrary units, about 0 at rest) from its features."""
+def activity_components(features: pd.DataFrame) -> dict[str, np.ndarray]:
+    """One fighter's per-frame motion measures: upper-body joint speed (m/s), upper-body
+    distance from its median pose (m), pelvis height change (m), root speed (m/s) and turning
+    rate (deg/s / 100)."""
     n = len(features)
     up = [CANONICAL_JOINTS.index(j) for j in UPPER_BODY]
     vel = features[velocity_columns()].to_numpy(np.float64).reshape(n, -1, 3)
     pos = features[position_columns()].to_numpy(np.float64).reshape(n, -1, 3)
     neutral = np.median(pos, axis=0)
-    speed = np.sqrt((vel[:, up] ** 2).sum(axis=2).mean(axis=1))
-    deviation = np.sqrt(((pos[:, up] - neutral[up]) ** 2).sum(axis=2).mean(axis=1))
-    pelvis = np.abs(pos[:, 0, 1] - neutral[0, 1])
-    root = np.hypot(features["root_v_lateral"].to_numpy(), features["root_v_forward"].to_numpy())
-    yaw = np.abs(features["yaw_rate"].to_numpy()) / 100.0
-    return (speed + root_weight * root + yaw_weight * yaw + pose_weight * deviation
-            + pelvis_weight * pelvis)
+    return {
+        "speed": np.sqrt((vel[:, up] ** 2).sum(axis=2).mean(axis=1)),
+        "deviation": np.sqrt(((pos[:, up] - neutral[up]) ** 2).sum(axis=2).mean(axis=1)),
+        "pelvis": np.abs(pos[:, 0, 1] - neutral[0, 1]),
+        "root": np.hypot(features["root_v_lateral"].to_numpy(), features["root_v_forward"].to_numpy()),
+        "yaw": np.abs(features["yaw_rate"].to_numpy()) / 100.0,
+    }
+
+
+def activity_signal(features: pd.DataFrame, *, pose_weight: float = 5.0,
+                    root_weight: float = 0.7, yaw_weight: float = 0.0,
+                    pelvis_weight: float = 5.0) -> np.ndarray:
+    """One fighter's per-frame activity (arbitrary units, about 0 at rest) from its features."""
+    c = activity_components(features)
+    return (c["speed"] + root_weight * c["root"] + yaw_weight * c["yaw"]
+            + pose_weight * c["deviation"] + pelvis_weight * c["pelvis"])
 
 
 class BoundaryDetector(BaseEstimator):
@@ -62,8 +74,12 @@ class BoundaryDetector(BaseEstimator):
     def __init__(self, *, fps: float = 60.0, threshold: float = 0.4, rest_ratio: float = 0.5,
                  min_rest_s: float = 0.25, min_segment_s: float = 0.15,
                  max_segment_s: float = 5.0, smooth_s: float = 0.05,
-                 edge_share: float = 0.3) -> None:
+                 edge_share: float = 0.3, cut_ratio: float = 0.3, cut_min_speed: float = 0.4,
+                 cut_max_deviation: float = 0.05) -> None:
         self.edge_share = edge_share
+        self.cut_ratio = cut_ratio
+        self.cut_min_speed = cut_min_speed
+        self.cut_max_deviation = cut_max_deviation
         self.fps = fps
         self.threshold = threshold
         self.rest_ratio = rest_ratio
@@ -80,7 +96,12 @@ class BoundaryDetector(BaseEstimator):
         if not 0 < self.rest_ratio <= 1:
             raise ValueError(f"BoundaryDetector: rest_ratio must be in (0, 1], got {self.rest_ratio!r}")
 
-    def fit(self, X: np.ndarray, y: None = None) -> BoundaryDetector:
+    def fit(self, X: np.ndarray, y: None = None, *, speed: np.ndarray | None = None,
+            pose_deviation: np.ndarray | None = None) -> BoundaryDetector:
+        """``speed`` (optional, per frame): where it collapses within a few frames from above
+        ``cut_min_speed`` to below ``cut_ratio`` of that, with ``pose_deviation`` (optional)
+        under ``cut_max_deviation``, one action was cut short by another (a defense stopping
+        a step dead): a boundary although the activity never reaches rest."""
         self._check()
         x = np.asarray(X, dtype=np.float64)
         signal = x if x.ndim == 1 else np.linalg.norm(x, axis=1)
@@ -88,6 +109,8 @@ class BoundaryDetector(BaseEstimator):
         width = max(1, int(round(self.smooth_s * self.fps)))
         s = uniform_filter1d(signal, width, mode="nearest") if n else signal
         candidates = [int(i) for i in argrelmin(s, order=2)[0] if s[i] < self.threshold]
+        if speed is not None and self.cut_ratio > 0:
+            candidates += self._cuts(np.asarray(speed, dtype=np.float64), pose_deviation)
         # Rest intervals: both ends are boundaries; the minima inside them are noise.
         low = s < self.threshold * self.rest_ratio
         edges = np.flatnonzero(np.diff(low.astype(np.int8))) + 1
@@ -117,6 +140,17 @@ class BoundaryDetector(BaseEstimator):
         self.confidence_ = np.clip(depth, 0.0, 1.0)
         self.signal_ = s
         return self
+
+    def _cuts(self, v: np.ndarray, deviation: np.ndarray | None) -> list[int]:
+        """Frames where ``v`` collapses (see ``fit``)."""
+        if v.size < 5:
+            return []
+        i = np.arange(2, v.size - 1)
+        drop = ((v[i - 2] > self.cut_min_speed) & (v[i + 1] < self.cut_ratio * v[i - 2])
+                & (v[i - 2] > v[i]) & (v[i] > v[i + 1]))
+        if deviation is not None:
+            drop &= np.asarray(deviation)[i] < self.cut_max_deviation
+        return [int(k) for k in i[drop]]
 
     def _split_long(self, chosen: list[int], s: np.ndarray, gap: int) -> list[int]:
         """Split segments longer than ``max_segment_s`` at their quietest local minimum (a
