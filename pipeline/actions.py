@@ -23,8 +23,6 @@ from pipeline.segmentation import (
     segments_from_boundaries,
 )
 
-CATEGORIES = ("attack", "defense", "transition", "reaction", "idle")
-
 
 def human_edits(labels: pd.DataFrame, take_id: str, fighter: str, fps: float) -> HumanEdit:
     """Boundaries and whole intervals implied by annotators' labelled time ranges."""

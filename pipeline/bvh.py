@@ -18,16 +18,13 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Literal, TypeAlias
+from typing import IO, TypeAlias
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.csv as pcsv
 from scipy.spatial.transform import Rotation
 
-ChannelName: TypeAlias = Literal[
-    "Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"
-]
 CHANNEL_NAMES: tuple[str, ...] = (
     "Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"
 )
@@ -163,16 +160,6 @@ class Motion:
                     rot[j] = parent_q if local_q is None else _multiply(parent_q, local_q)
         # A transposed view, not a copy: (F, J, 3) indexing without doubling peak memory.
         return out.transpose(2, 0, 1)
-
-    def select_frames(self, index: slice | np.ndarray) -> Motion:
-        """A copy holding only the given frames (skeleton shared by value)."""
-        return Motion(
-            joint_names=list(self.joint_names), parents=self.parents.copy(),
-            offsets=self.offsets.copy(), channels=list(self.channels),
-            frames=np.ascontiguousarray(self.frames[index]), frame_time=self.frame_time,
-            end_sites={k: [o.copy() for o in v] for k, v in self.end_sites.items()},
-            warnings=list(self.warnings), source=self.source,
-        )
 
 
 # A quaternion per frame as four (F,) arrays (w, x, y, z): structure-of-arrays keeps every

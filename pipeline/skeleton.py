@@ -23,7 +23,6 @@ CANONICAL_JOINTS: tuple[str, ...] = (
 )
 
 Side: TypeAlias = Literal["l", "r", ""]
-Units: TypeAlias = Literal["m", "cm", "inch", "mm"]
 UNIT_SCALE: dict[str, float] = {"m": 1.0, "cm": 0.01, "mm": 0.001, "inch": 0.0254}
 
 # Base-name synonyms per canonical joint, most specific first.

@@ -142,6 +142,3 @@ REPERTOIRE: dict[str, ActionSpec] = {s.label: s for s in [
 ]}
 
 ATTACKS = [s.label for s in REPERTOIRE.values() if s.category == "attack"]
-DEFENSES = [s.label for s in REPERTOIRE.values() if s.category == "defense"]
-TRANSITIONS = [s.label for s in REPERTOIRE.values() if s.category == "transition"]
-REACTIONS = [s.label for s in REPERTOIRE.values() if s.category == "reaction"]

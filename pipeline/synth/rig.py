@@ -69,10 +69,6 @@ class Performer:
     def leg_m(self) -> float:
         return self.length_m("LeftKnee") + self.length_m("LeftAnkle")
 
-    @property
-    def arm_m(self) -> float:
-        return self.length_m("LeftElbow") + self.length_m("LeftWrist")
-
 
 def motion_from_channels(performer: Performer, root_pos_m: np.ndarray,
                          euler_deg: np.ndarray, frame_time: float) -> Motion:
