@@ -22,6 +22,7 @@ $(DEVSTAMP): pyproject.toml $(STAMP)
 
 # Install, then rebuild the default data and every stage with DVC, then print a summary.
 run: $(STAMP)
+	$(BIN)/ringside labels --init
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc repro
 	$(BIN)/ringside summary
 

@@ -48,6 +48,15 @@ stages:
     metrics:
       - ${data.interim}/ingest_report.json:
           cache: false
+  labels:
+    # Annotators' edits (the store the annotation app writes) over the generator's seed labels.
+    cmd: ringside labels --labels ${data.labels}
+    deps:
+      - ${data.labels}/seed_labels.parquet
+      - ${data.labels}/labels.sqlite
+      - pipeline/label_store.py
+    outs:
+      - ${data.labels}/labels.parquet
   features:
     cmd: ringside features --interim ${data.interim}
     deps:
@@ -59,7 +68,7 @@ stages:
     cmd: ringside segment --interim ${data.interim} --labels ${data.labels}
     deps:
       - ${data.interim}/features
-      - ${data.labels}/seed_labels.parquet
+      - ${data.labels}/labels.parquet
       - pipeline/segmentation.py
       - pipeline/actions.py
       - pipeline/labels.py
@@ -82,7 +91,7 @@ stages:
       - ${data.interim}/features
       - ${data.interim}/frames
       - ${data.interim}/segments.parquet
-      - ${data.labels}/seed_labels.parquet
+      - ${data.labels}/labels.parquet
       - pipeline/clustering.py
       - pipeline/descriptors.py
       - pipeline/actions.py
@@ -128,6 +137,7 @@ stages:
     deps:
       - data/curated/actions.parquet
       - data/curated/responses.parquet
+      - ${data.labels}/labels.parquet
       - ${data.raw}
       - pipeline/metrics.py
       - pipeline/stages.py

@@ -128,6 +128,60 @@ def synth(
 
 @app.command()
 @one_line_errors
+def labels(
+    labels_dir: Annotated[Path, typer.Option("--labels", help="annotation folder")] = Path(
+        "data/labels"),
+    init: Annotated[bool, typer.Option("--init", help="only create an empty store")] = False,
+) -> None:
+    """Export the annotation store's current state (over the seed labels) to labels.parquet."""
+    import pandas as pd
+
+    from pipeline.io import write_table
+    from pipeline.label_store import LabelStore, export_labels
+    from pipeline.schemas import SEED_LABELS_SCHEMA, table_from_frame
+
+    store = LabelStore(labels_dir / "labels.sqlite")
+    if init:
+        console.print(f"labels: store ready at {store.path}")
+        return
+    seeds_path = labels_dir / "seed_labels.parquet"
+    seeds = pd.read_parquet(seeds_path) if seeds_path.exists() else None
+    table = export_labels(store, seeds)
+    write_table(table_from_frame(table, SEED_LABELS_SCHEMA), labels_dir / "labels.parquet")
+    human = int((table["annotator"] != "seed").sum())
+    console.print(f"labels: {len(table)} labelled ranges ({human} by people) -> "
+                  f"{labels_dir / 'labels.parquet'}")
+
+
+@app.command()
+@one_line_errors
+def label(
+    take: Annotated[str, typer.Option(help="take id")],
+    fighter: Annotated[str, typer.Option(help="A or B")],
+    start: Annotated[float, typer.Option(help="range start, seconds")],
+    end: Annotated[float, typer.Option(help="range end, seconds")],
+    value: Annotated[str, typer.Option(help="the label")],
+    annotator: Annotated[str, typer.Option(help="your name")],
+    labels_dir: Annotated[Path, typer.Option("--labels", help="annotation folder")] = Path(
+        "data/labels"),
+    raw: Annotated[Path, typer.Option(help="take folders, to check the take id")] = Path("data/raw"),
+) -> None:
+    """Label one time range from the command line (what the annotation app saves)."""
+    from pipeline.label_store import Edit, LabelStore
+    from pipeline.take import discover_takes
+
+    known = {p.name for p in discover_takes(raw)}
+    if take not in known:
+        raise ValueError(f"take {take!r} is not one of the takes in {raw} "
+                         f"({', '.join(sorted(known)) or 'none'})")
+    store = LabelStore(labels_dir / "labels.sqlite")
+    result = store.save([Edit(take, fighter, start, end, "label", value)], annotator=annotator,
+                        base_revision=store.revision(take))
+    console.print(f"label: saved, take {take} at revision {result.revision}")
+
+
+@app.command()
+@one_line_errors
 def summary(
     raw: Annotated[Path, typer.Option(help="folder of take folders")] = Path("data/raw"),
     interim: Annotated[Path, typer.Option(help="interim folder")] = Path("data/interim"),

@@ -13,7 +13,8 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
-STAGES = ["synth", "ingest", "features", "segment", "cluster", "interactions", "metrics"]
+STAGES = ["synth", "ingest", "labels", "features", "segment", "cluster", "interactions",
+          "metrics"]
 
 
 def _sh(cwd: Path, *cmd: str) -> subprocess.CompletedProcess:
@@ -39,6 +40,7 @@ def _copy_repo(dest: Path, seed: int = 99) -> Path:
     assert _sh(dest, "git", "init", "-q").returncode == 0
     assert _sh(dest, "git", "add", "-A").returncode == 0
     assert _sh(dest, "git", "commit", "-qm", "copy").returncode == 0
+    assert _sh(dest, str(BIN / "ringside"), "labels", "--init").returncode == 0  # as make run
     return dest
 
 
@@ -99,3 +101,18 @@ def test_a_segmentation_parameter_reruns_only_what_follows(repo, tmp_path):
     params["segment"]["threshold"] = 0.45
     (other / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     assert _ran(_repro(other)) == {"segment", "cluster", "interactions", "metrics"}
+
+
+def test_one_annotation_reruns_only_what_follows_labels(repo, tmp_path):
+    other = _copy_repo(tmp_path / "annotated")
+    _repro(other)
+    added = _sh(other, str(BIN / "ringside"), "label", "--take", "synth_000", "--fighter", "B",
+                "--start", "3.0", "--end", "3.4", "--value", "jab", "--annotator", "ann")
+    assert added.returncode == 0, added.stdout + added.stderr
+    assert _ran(_repro(other)) == {"labels", "segment", "cluster", "interactions", "metrics"}
+    import pandas as pd
+
+    labels = pd.read_parquet(other / "data" / "labels" / "labels.parquet")
+    mine = labels[labels["annotator"] == "ann"]
+    assert mine[["take_id", "fighter", "start_t", "end_t", "label"]].values.tolist() == [
+        ["synth_000", "B", 3.0, 3.4, "jab"]]
