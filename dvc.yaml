@@ -119,6 +119,7 @@ stages:
     params:
       - interactions.window
       - interactions.contact_m
+      - interactions.min_defense_confidence
       - interactions.timing_bin_s
       - interactions.timing_min_count
       - interactions.plot_bin_s

@@ -43,6 +43,7 @@ cluster:
 interactions:
   window: {before_s: 0.1, after_s: 0.15}   # a defense must start in [attack start - before, impact + after]
   contact_m: 0.125         # striking wrist/toe this close to head, neck or torso = the strike landed
+  min_defense_confidence: 0.6  # propagated defense labels less sure than this are left for review
   timing_bin_s: 0.05       # delay bins for the best timing
   timing_min_count: 3      # a bin needs this many answers to count
   plot_bin_s: 0.025

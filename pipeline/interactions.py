@@ -35,12 +35,17 @@ def take_responses(actions: pd.DataFrame, frames: pd.DataFrame,
     window = cfg.get("window", {})
     before, after = float(window.get("before_s", 0.1)), float(window.get("after_s", 0.15))
     contact = float(cfg.get("contact_m", 0.125))
+    # Proposals the labeller is unsure of are for review, not for the table.
+    min_conf = float(cfg.get("min_defense_confidence", 0.0))
     pos = {f: joint_positions(g.sort_values("frame")) for f, g in frames.groupby("fighter")}
     targets = [CANONICAL_JOINTS.index(j) for j in TARGET_JOINTS]
     rows = []
     for attacker, defender in (("A", "B"), ("B", "A")):
         mine = actions[actions["fighter"] == attacker]
-        theirs = actions[(actions["fighter"] == defender) & (actions["category"] == "defense")]
+        sure = ((actions["confidence"] >= min_conf) | (actions["label_source"] == "human")
+                if "confidence" in actions else True)
+        theirs = actions[(actions["fighter"] == defender) & (actions["category"] == "defense")
+                         & sure]
         theirs = theirs.sort_values("start_t")
         for a in mine[mine["category"] == "attack"].itertuples():
             impact = a.impact_t if pd.notna(a.impact_t) else (a.start_t + a.end_t) / 2

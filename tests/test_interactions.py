@@ -86,3 +86,15 @@ def test_offense_defense_table():
     assert t.loc[("jab", "parry"), "best_delay_from_s"] == 0.0  # the 0-0.05 bin: 2 of 2 worked
     assert t.loc[("jab", "none"), "success_rate"] == 0.5  # one of two unanswered missed
     assert np.isnan(t.loc[("jab", "none"), "delay_median_s"])
+
+
+def test_unsure_defense_labels_are_left_for_review():
+    acts = _actions(1.1).assign(confidence=1.0, label_source="propagated")
+    unsure = acts["label"] == "slip_left"
+    acts.loc[unsure, "confidence"] = 0.4
+    cfg = {**CFG, "min_defense_confidence": 0.6}
+    r = take_responses(acts, _frames(120, _punch(0.6)), cfg)
+    assert pd.isna(r.iloc[0]["defense_label"]) and r.iloc[0]["outcome"] == "no_response"
+    acts.loc[unsure, "label_source"] = "human"  # a person's label always counts
+    r = take_responses(acts, _frames(120, _punch(0.6)), cfg)
+    assert r.iloc[0]["defense_label"] == "slip_left"
