@@ -181,7 +181,8 @@ def bench_pipeline() -> dict:
     env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}",
            "GIT_AUTHOR_NAME": "b", "GIT_AUTHOR_EMAIL": "b@b", "GIT_COMMITTER_NAME": "b",
            "GIT_COMMITTER_EMAIL": "b@b"}
-    stages = ["synth", "ingest", "features", "segment", "cluster", "interactions", "metrics"]
+    stages = ["synth", "ingest", "labels", "features", "segment", "cluster", "interactions",
+              "metrics"]
     out: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
         repo = Path(tmp) / "repo"
@@ -191,7 +192,8 @@ def bench_pipeline() -> dict:
             if f != "dvc.lock" and (root / f).is_file():
                 (repo / f).parent.mkdir(parents=True, exist_ok=True)
                 shutil.copy2(root / f, repo / f)
-        for cmd in (["git", "init", "-q"], ["git", "add", "-A"], ["git", "commit", "-qm", "b"]):
+        for cmd in (["git", "init", "-q"], ["git", "add", "-A"], ["git", "commit", "-qm", "b"],
+                    [str(bin_dir / "ringside"), "labels", "--init"]):
             subprocess.run(cmd, cwd=repo, env=env, check=True, capture_output=True)
         total = 0.0
         for stage in stages:
