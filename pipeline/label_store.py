@@ -153,22 +153,43 @@ class LabelStore:
             return pd.read_sql_query(query + " ORDER BY event_id", db, params=args)
 
     def current_labels(self, take_ids: Iterable[str] | None = None) -> pd.DataFrame:
-        """The labelled ranges as the log says now: the last live ``label`` event for each
-        (take, fighter, range) wins; undone events do not count; ``verified`` marks ranges a
-        human confirmed."""
+        """The labelled ranges as the log says now. Live ``label`` events are painted in
+        order onto each fighter's timeline: a later range replaces whatever part of earlier
+        ones it covers (that is how a split, a merge or a moved boundary is saved). Undone
+        events do not count; ``verified`` marks ranges a human confirmed as they stand."""
         ev = self.events()
         if take_ids is not None:
             ev = ev[ev["take_id"].isin(list(take_ids))]
         undone = set(pd.to_numeric(ev.loc[ev["op"] == "undo", "value"]).astype(int))
         live = ev[~ev["event_id"].isin(undone)]
-        labels = live[live["op"] == "label"].sort_values("event_id")
-        key = ["take_id", "fighter", "start_t", "end_t"]
-        last = labels.groupby(key, as_index=False).last()
-        verified = live[live["op"] == "verify"][key].drop_duplicates().assign(verified=True)
-        out = last.merge(verified, on=key, how="left")
-        out["verified"] = out["verified"].fillna(False).astype(bool)
-        return out.rename(columns={"value": "label"})[
-            [*key, "label", "annotator", "verified", "event_id"]].reset_index(drop=True)
+        rows = []
+        for (take_id, fighter), g in live.groupby(["take_id", "fighter"], sort=True):
+            painted: list[list] = []
+            for e in g.sort_values("event_id").itertuples():
+                if e.op != "label":
+                    continue
+                painted = _paint(painted, [e.start_t, e.end_t, e.value, e.annotator, e.event_id])
+            verified = {(v.start_t, v.end_t) for v in g.itertuples() if v.op == "verify"}
+            for a, b, label, who, eid in painted:
+                rows.append((take_id, fighter, a, b, label, who, (a, b) in verified, eid))
+        return pd.DataFrame(rows, columns=["take_id", "fighter", "start_t", "end_t", "label",
+                                           "annotator", "verified", "event_id"])
+
+
+def _paint(intervals: list[list], new: list) -> list[list]:
+    """Intervals [start, end, ...] with ``new`` laid over them (earlier parts cut away)."""
+    a, b = new[0], new[1]
+    out = []
+    for iv in intervals:
+        if iv[1] <= a or iv[0] >= b:
+            out.append(iv)
+            continue
+        if iv[0] < a:
+            out.append([iv[0], a, *iv[2:]])
+        if iv[1] > b:
+            out.append([b, iv[1], *iv[2:]])
+    out.append(list(new))
+    return sorted(out, key=lambda iv: iv[0])
 
 
 def export_labels(store: LabelStore, seeds: pd.DataFrame | None) -> pd.DataFrame:

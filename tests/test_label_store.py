@@ -110,3 +110,20 @@ def test_killed_writer_leaves_a_readable_store(tmp_path):
     assert len(ev) >= 20
     # Every committed event is whole and in order: z0, z1, ... without gaps.
     assert ev["value"].tolist() == [f"z{k}" for k in range(len(ev))]
+
+
+def test_split_merge_and_moved_boundaries_paint_over_earlier_ranges(tmp_path):
+    store = LabelStore(tmp_path / "labels.sqlite")
+    store.save([Edit("t1", "A", 0.0, 2.0, "label", "guard")], annotator="a", base_revision=0)
+    # split at 1.2: the second part relabelled
+    store.save([Edit("t1", "A", 1.2, 2.0, "label", "jab")], annotator="a", base_revision=1)
+    cur = store.current_labels()
+    assert cur[["start_t", "end_t", "label"]].values.tolist() == [[0.0, 1.2, "guard"],
+                                                                  [1.2, 2.0, "jab"]]
+    # move the boundary to 1.0: both sides saved with their new extents
+    store.save([Edit("t1", "A", 0.0, 1.0, "label", "guard"), Edit("t1", "A", 1.0, 2.0, "label", "jab")],
+               annotator="a", base_revision=2)
+    assert store.current_labels()["start_t"].tolist() == [0.0, 1.0]
+    # merge: one range over both
+    store.save([Edit("t1", "A", 0.0, 2.0, "label", "guard")], annotator="a", base_revision=4)
+    assert store.current_labels()[["start_t", "end_t"]].values.tolist() == [[0.0, 2.0]]
