@@ -1,0 +1,151 @@
+"""What the app reads and writes: the pipeline's tables (read-only) and the label store.
+
+Every take id that reaches here from a widget or a URL is checked against the list of takes;
+no path is ever built from user text.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pipeline.label_store import Edit, LabelStore, clean_label
+from pipeline.params import load_params
+
+CATEGORY_COLOURS = {"attack": "#d62728", "defense": "#1f77b4", "transition": "#2ca02c",
+                    "reaction": "#ff7f0e", "idle": "#9e9e9e"}
+
+
+class UnknownTake(ValueError):
+    """A take id that is not one of the takes in the data folder."""
+
+
+@dataclass(frozen=True)
+class DataRoot:
+    """The data folder the app works on (``RINGSIDE_DATA``, default ``data/``)."""
+
+    root: Path
+
+    @classmethod
+    def from_env(cls) -> DataRoot:
+        return cls(Path(os.environ.get("RINGSIDE_DATA", "data")))
+
+    @property
+    def frames_dir(self) -> Path:
+        return self.root / "interim" / "frames"
+
+    @property
+    def curated(self) -> Path:
+        return self.root / "curated"
+
+    @property
+    def labels_dir(self) -> Path:
+        return self.root / "labels"
+
+    def takes(self) -> list[str]:
+        return sorted(p.stem for p in self.frames_dir.glob("*.parquet"))
+
+    def check_take(self, take_id: object) -> str:
+        takes = self.takes()
+        if not isinstance(take_id, str) or take_id not in takes:
+            raise UnknownTake(f"unknown take {str(take_id)[:40]!r}; the takes are "
+                              f"{', '.join(takes) or 'none (run make run first)'}")
+        return take_id
+
+    def store(self) -> LabelStore:
+        return LabelStore(self.labels_dir / "labels.sqlite")
+
+    def actions(self) -> pd.DataFrame:
+        path = self.curated / "actions.parquet"
+        return pd.read_parquet(path) if path.exists() else pd.DataFrame()
+
+    def frames(self, take_id: str) -> pd.DataFrame:
+        return pd.read_parquet(self.frames_dir / f"{self.check_take(take_id)}.parquet")
+
+    def table(self, name: str) -> pd.DataFrame:
+        if name not in ("offense_defense", "responses"):
+            raise ValueError(f"no table {name!r}")
+        path = self.curated / f"{name}.parquet"
+        return pd.read_parquet(path) if path.exists() else pd.DataFrame()
+
+    def taxonomy(self) -> dict[str, dict]:
+        params = load_params(Path("params.yaml")) if Path("params.yaml").exists() else {}
+        return dict(params.get("taxonomy", {}))
+
+
+def timeline(actions: pd.DataFrame, store: LabelStore, take_id: str, fighter: str,
+             taxonomy: dict[str, dict]) -> pd.DataFrame:
+    """One fighter's segments as an annotator sees them now: the pipeline's segments with the
+    store's labelled ranges painted over them (so edits show before the next rebuild)."""
+    segs = actions[(actions["take_id"] == take_id) & (actions["fighter"] == fighter)]
+    rows = [[r.start_t, r.end_t, r.label, r.category, r.label_source, float(r.confidence),
+             int(r.cluster_id), False, None] for r in segs.sort_values("start_t").itertuples()]
+    human = store.current_labels([take_id])
+    human = human[human["fighter"] == fighter]
+    for h in human.itertuples():
+        cut = []
+        for r in rows:
+            if r[1] <= h.start_t or r[0] >= h.end_t:
+                cut.append(r)
+                continue
+            if r[0] < h.start_t:
+                cut.append([r[0], h.start_t, *r[2:]])
+            if r[1] > h.end_t:
+                cut.append([h.end_t, r[1], *r[2:]])
+        category = taxonomy.get(h.label, {}).get("category", "transition")
+        cluster = next((r[6] for r in rows if r[0] <= h.start_t < r[1]), -1)
+        cut.append([h.start_t, h.end_t, h.label, category, "human", 1.0, cluster,
+                    bool(h.verified), h.annotator])
+        rows = sorted(cut, key=lambda r: r[0])
+    out = pd.DataFrame(rows, columns=["start_t", "end_t", "label", "category", "label_source",
+                                      "confidence", "cluster_id", "verified", "annotator"])
+    out.insert(0, "segment", np.arange(len(out)))
+    return out
+
+
+def relabel(seg: pd.Series, take_id: str, fighter: str, label: str) -> list[Edit]:
+    return [Edit(take_id, fighter, float(seg["start_t"]), float(seg["end_t"]), "label",
+                 clean_label(label))]
+
+
+def split(seg: pd.Series, take_id: str, fighter: str, at_t: float) -> list[Edit]:
+    if not float(seg["start_t"]) < at_t < float(seg["end_t"]):
+        raise ValueError(f"split: {at_t:.3f} s is not inside the segment "
+                         f"[{seg['start_t']:.3f}, {seg['end_t']:.3f})")
+    return [Edit(take_id, fighter, float(seg["start_t"]), at_t, "label", seg["label"]),
+            Edit(take_id, fighter, at_t, float(seg["end_t"]), "label", seg["label"])]
+
+
+def merge_next(tl: pd.DataFrame, k: int, take_id: str, fighter: str) -> list[Edit]:
+    if k + 1 >= len(tl):
+        raise ValueError("merge: the last segment has no next one")
+    a, b = tl.iloc[k], tl.iloc[k + 1]
+    return [Edit(take_id, fighter, float(a["start_t"]), float(b["end_t"]), "label", a["label"])]
+
+
+def move_start(tl: pd.DataFrame, k: int, new_t: float, take_id: str, fighter: str) -> list[Edit]:
+    """Move the boundary between segment k-1 and k to ``new_t``."""
+    if k == 0:
+        raise ValueError("move: the first segment's start is the take's start")
+    prev, cur = tl.iloc[k - 1], tl.iloc[k]
+    if not float(prev["start_t"]) < new_t < float(cur["end_t"]):
+        raise ValueError(f"move: {new_t:.3f} s must lie between {prev['start_t']:.3f} and "
+                         f"{cur['end_t']:.3f}")
+    return [Edit(take_id, fighter, float(prev["start_t"]), new_t, "label", prev["label"]),
+            Edit(take_id, fighter, new_t, float(cur["end_t"]), "label", cur["label"])]
+
+
+def verify(seg: pd.Series, take_id: str, fighter: str) -> list[Edit]:
+    return relabel(seg, take_id, fighter, seg["label"]) + [
+        Edit(take_id, fighter, float(seg["start_t"]), float(seg["end_t"]), "verify")]
+
+
+def accept_cluster(actions: pd.DataFrame, cluster_id: int, label: str, take_id: str) -> list[Edit]:
+    """Label every segment of ``cluster_id`` in this take (a save is one take)."""
+    segs = actions[(actions["cluster_id"] == cluster_id) & (actions["take_id"] == take_id)]
+    return [Edit(take_id, r.fighter, float(r.start_t), float(r.end_t), "label", clean_label(label))
+            for r in segs.itertuples()]

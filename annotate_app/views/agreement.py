@@ -1,0 +1,58 @@
+"""Where several annotators labelled one take: Cohen's kappa on frame labels, boundary F1."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pandas as pd
+import streamlit as st
+from ruptures.metrics import precision_recall
+from sklearn.metrics import cohen_kappa_score
+
+from annotate_app.data import DataRoot
+
+FPS = 100.0  # frame grid for comparing labelled ranges (0.01 s)
+
+
+
+def _on_grid(labelled: pd.DataFrame, grid: np.ndarray) -> np.ndarray:
+    """Each grid instant's label (later edits over earlier ones; '' where unlabelled)."""
+    out = np.full(grid.size, "", dtype=object)
+    for r in labelled.sort_values("event_id").itertuples():
+        out[(grid >= r.start_t) & (grid < r.end_t)] = r.value
+    return out
+
+
+data = DataRoot.from_env()
+st.title("Agreement")
+events = data.store().events()
+labels = events[events["op"] == "label"]
+rows = []
+for (take, fighter), g in labels.groupby(["take_id", "fighter"]):
+    for a, b in itertools.combinations(sorted(g["annotator"].unique()), 2):
+        ga, gb = g[g["annotator"] == a], g[g["annotator"] == b]
+        lo = max(ga["start_t"].min(), gb["start_t"].min())
+        hi = min(ga["end_t"].max(), gb["end_t"].max())
+        if hi <= lo:
+            continue
+        grid = np.arange(lo, hi, 1 / FPS)
+        la, lb = _on_grid(ga, grid), _on_grid(gb, grid)
+        both = (la != "") & (lb != "")
+        kappa = float(cohen_kappa_score(la[both], lb[both])) if both.sum() > 1 else np.nan
+        ba = sorted({int(round((t - lo) * FPS)) for t in ga["start_t"] if lo < t < hi})
+        bb = sorted({int(round((t - lo) * FPS)) for t in gb["start_t"] if lo < t < hi})
+        n = grid.size
+        f1 = np.nan
+        if ba and bb:
+            p, rcl = precision_recall([*ba, n], [*bb, n], margin=int(0.1 * FPS))
+            f1 = 2 * p * rcl / (p + rcl) if p + rcl else 0.0
+        rows.append({"take": take, "fighter": fighter, "annotators": f"{a} / {b}",
+                     "kappa": kappa, "boundary_f1": f1, "frames": int(both.sum())})
+if not rows:
+    st.info("No take has been labelled by two annotators yet.")
+    st.stop()
+table = pd.DataFrame(rows)
+st.dataframe(table, hide_index=True, key="agreement_table")
+overall = np.average(table["kappa"].fillna(0), weights=table["frames"])
+st.metric("Overall kappa (frame-weighted)", f"{overall:.3f}")
