@@ -26,7 +26,13 @@ run: $(STAMP)
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc repro
 	$(BIN)/ringside summary
 
-test: $(DEVSTAMP)
+# The browser tests drive Debian's chromium (Playwright never downloads a browser here).
+CHROMIUM := /usr/bin/chromium
+$(CHROMIUM):
+	@command -v apt-get >/dev/null || { echo "error: chromium is missing and apt-get is not available; install chromium"; exit 1; }
+	apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
+
+test: $(DEVSTAMP) $(CHROMIUM)
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/python -m pytest -q
 
 lint: $(DEVSTAMP)
@@ -35,8 +41,10 @@ lint: $(DEVSTAMP)
 bench: $(DEVSTAMP)
 	$(BIN)/python -m bench.run
 
+# The annotation app on the data folder in RINGSIDE_DATA (default data/).
 app: $(STAMP)
-	@echo "The annotation app is not there yet (issue #6); 'make app' will start it with streamlit."
+	$(BIN)/ringside labels --init --labels "$${RINGSIDE_DATA:-data}/labels"
+	$(BIN)/streamlit run annotate_app/app.py --server.headless true --browser.gatherUsageStats false
 
 clean:
 	rm -rf $(VENV) data/interim data/curated data/bouts .pytest_cache

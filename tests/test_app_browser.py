@@ -1,0 +1,104 @@
+"""The app in a real browser: Playwright driving Debian's chromium against `streamlit run`."""
+
+from __future__ import annotations
+
+import copy
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+from urllib.request import urlopen
+
+import pytest
+import yaml
+
+from pipeline.ingest import ingest
+from pipeline.label_store import LabelStore
+from pipeline.stages import run_cluster, run_features, run_interactions, run_segment
+from pipeline.synth.generate import generate
+
+ROOT = Path(__file__).resolve().parents[1]
+ARTIFACTS = ROOT / "tests" / "artifacts"
+CHROMIUM = "/usr/bin/chromium"
+PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    if not Path(CHROMIUM).exists():
+        pytest.fail(f"{CHROMIUM} is missing: `make test` installs Debian's chromium")
+    d = tmp_path_factory.mktemp("browser") / "data"
+    cfg = copy.deepcopy(PARAMS["synth"])
+    cfg.update(takes=1, seconds=20)
+    generate(cfg, d / "raw", d / "labels")
+    ingest(d / "raw", d / "interim")
+    run_features(d / "interim")
+    run_segment(d / "interim", d / "labels", PARAMS["segment"])
+    run_cluster(d / "interim", d / "labels", d / "curated", PARAMS["cluster"], PARAMS["taxonomy"])
+    run_interactions(d / "interim", d / "curated", PARAMS["interactions"])
+    port = _free_port()
+    env = {**os.environ, "RINGSIDE_DATA": str(d)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "streamlit", "run", str(ROOT / "annotate_app" / "app.py"),
+         "--server.headless", "true", "--server.port", str(port), "--server.address",
+         "127.0.0.1", "--browser.gatherUsageStats", "false"],
+        cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    url = f"http://127.0.0.1:{port}"
+    for _ in range(120):
+        try:
+            urlopen(f"{url}/_stcore/health", timeout=1)
+            break
+        except OSError:
+            time.sleep(0.5)
+    else:
+        proc.kill()
+        pytest.fail("streamlit did not come up")
+    yield url, d
+    proc.terminate()
+    proc.wait(10)
+
+
+def test_relabel_persists_and_timing_shows_the_histogram(server):
+    from playwright.sync_api import expect, sync_playwright
+
+    url, d = server
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=[
+            "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+            "--disable-component-update", "--disable-sync", "--no-first-run"])
+        page = browser.new_page(viewport={"width": 1400, "height": 1000})
+        page.goto(url)
+        page.get_by_label("Your name").fill("browser tester")
+        page.get_by_role("button", name="Start").click()
+        expect(page.get_by_role("heading", name="Takes")).to_be_visible(timeout=30000)
+        page.screenshot(path=str(ARTIFACTS / "takes.png"))
+        page.get_by_role("link", name="Annotate").click()
+        expect(page.get_by_role("button", name="Relabel")).to_be_visible(timeout=30000)
+        page.get_by_label("or a new label").fill("browser label")
+        page.get_by_label("or a new label").press("Enter")
+        page.get_by_role("button", name="Relabel").click()
+        expect(page.get_by_text("browser label").first).to_be_visible(timeout=30000)
+        page.screenshot(path=str(ARTIFACTS / "annotate.png"), full_page=True)
+        page.reload()
+        expect(page.get_by_role("button", name="Start")).to_be_visible(timeout=30000)
+        stored = LabelStore(d / "labels" / "labels.sqlite").current_labels()
+        assert stored["label"].tolist() == ["browser label"]
+        assert stored["annotator"].tolist() == ["browser tester"]
+        page.get_by_label("Your name").fill("browser tester")
+        page.get_by_role("button", name="Start").click()
+        page.get_by_role("link", name="Annotate").click()
+        expect(page.get_by_text("browser label").first).to_be_visible(timeout=30000)
+        page.get_by_role("link", name="Timing").click()
+        expect(page.get_by_text("Defense delay after attack start")).to_be_visible(timeout=30000)
+        expect(page.locator(".js-plotly-plot").first).to_be_visible()
+        page.screenshot(path=str(ARTIFACTS / "timing.png"), full_page=True)
+        browser.close()
