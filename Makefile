@@ -38,7 +38,10 @@ test: $(DEVSTAMP) $(CHROMIUM)
 lint: $(DEVSTAMP)
 	$(BIN)/ruff check pipeline planner annotate_app tests bench
 
+# Benchmarks read the default data (the app's figures): build it first if needed.
 bench: $(DEVSTAMP)
+	$(BIN)/ringside labels --init
+	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc repro -q
 	$(BIN)/python -m bench.run
 
 # The annotation app on the data folder in RINGSIDE_DATA (default data/).

@@ -83,28 +83,39 @@ if event and event.get("selection", {}).get("points"):
 left, right = st.columns([3, 2])
 with right:
     frame = st.slider("Frame", 0, n_frames - 1, key="frame")
-    pose = frames[frames["frame"] == frame]
-    view = go.Figure()
     bones = [("pelvis", "spine"), ("spine", "chest"), ("chest", "neck"), ("neck", "head"),
              ("chest", "l_shoulder"), ("l_shoulder", "l_elbow"), ("l_elbow", "l_wrist"),
              ("chest", "r_shoulder"), ("r_shoulder", "r_elbow"), ("r_elbow", "r_wrist"),
              ("pelvis", "l_hip"), ("l_hip", "l_knee"), ("l_knee", "l_ankle"), ("l_ankle", "l_toe"),
              ("pelvis", "r_hip"), ("r_hip", "r_knee"), ("r_knee", "r_ankle"), ("r_ankle", "r_toe")]
-    for f, colour in (("A", "#d62728"), ("B", "#1f77b4")):
-        p = pose[pose["fighter"] == f].iloc[0]
-        xs, ys, zs = [], [], []
-        for a, b in bones:
-            xs += [p[f"{a}_x"], p[f"{b}_x"], None]
-            ys += [p[f"{a}_z"], p[f"{b}_z"], None]
-            zs += [p[f"{a}_y"], p[f"{b}_y"], None]
-        view.add_trace(go.Scatter3d(x=xs, y=ys, z=zs, mode="lines", name=f"fighter {f}",
-                                    line=dict(color=colour, width=6)))
-    view.update_layout(height=380, margin=dict(l=0, r=0, t=0, b=0),
-                       scene=dict(aspectmode="data", zaxis_title="up"))
+
+    def sticks(k: int) -> list:
+        pose = frames[frames["frame"] == k]
+        traces = []
+        for f, colour in (("A", "#d62728"), ("B", "#1f77b4")):
+            p = pose[pose["fighter"] == f].iloc[0]
+            xs, ys, zs = [], [], []
+            for a, b in bones:
+                xs += [p[f"{a}_x"], p[f"{b}_x"], None]
+                ys += [p[f"{a}_z"], p[f"{b}_z"], None]
+                zs += [p[f"{a}_y"], p[f"{b}_y"], None]
+            traces.append(go.Scatter3d(x=xs, y=ys, z=zs, mode="lines", name=f"fighter {f}",
+                                       line=dict(color=colour, width=6)))
+        return traces
+
+    # Play runs in the browser: the next 2 s as animation frames, at about 15 per second.
+    step = max(1, int(round(fps / 15)))
+    ahead = range(frame, min(n_frames, frame + int(2 * fps)), step)
+    view = go.Figure(data=sticks(frame),
+                     frames=[go.Frame(data=sticks(k), name=str(k)) for k in ahead])
+    view.update_layout(
+        height=380, margin=dict(l=0, r=0, t=0, b=0),
+        scene=dict(aspectmode="data", zaxis_title="up"),
+        updatemenus=[dict(type="buttons", showactive=False, x=0.02, y=0.02, buttons=[dict(
+            label="Play 2 s", method="animate",
+            args=[None, {"frame": {"duration": 1000 / 15, "redraw": True},
+                         "fromcurrent": True}])])])
     st.plotly_chart(view, key="pose")
-    if st.button("Play 2 s from here", key="play"):
-        st.session_state["frame"] = min(n_frames - 1, frame + int(2 * fps))
-        st.rerun()
 
 with left:
     fighter = st.radio("Fighter", ["A", "B"], horizontal=True, key="fighter")
