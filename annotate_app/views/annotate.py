@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import plotly.graph_objects as go
 import streamlit as st
+import streamlit.components.v1 as components
 
 from annotate_app import data as d
 from pipeline.label_store import Edit
@@ -125,6 +126,12 @@ with left:
     st.dataframe(review[["segment", "start_t", "end_t", "label", "confidence"]], hide_index=True,
                  key="review")
     st.session_state.setdefault("segment", int(review["segment"].iloc[0]) if len(review) else 0)
+    st.session_state["segment"] = min(int(st.session_state["segment"]), len(tl) - 1)
+    n1, n2, _ = st.columns([1, 1, 4])
+    if n1.button("Previous (k)", key="prev_seg"):
+        st.session_state["segment"] = max(0, int(st.session_state["segment"]) - 1)
+    if n2.button("Next (j)", key="next_seg"):
+        st.session_state["segment"] = min(len(tl) - 1, int(st.session_state["segment"]) + 1)
     k = st.number_input("Segment", 0, len(tl) - 1, key="segment", step=1)
     seg = tl.iloc[int(k)]
     st.write(f"**{seg['label']}** ({seg['category']}, {seg['label_source']}, confidence "
@@ -139,7 +146,7 @@ with left:
         if b[0].button("Relabel", key="relabel"):
             save(d.relabel(seg, take, fighter, typed or choice))
             st.rerun()
-        if b[1].button("Verify", key="verify"):
+        if b[1].button("Verify (a)", key="verify"):
             save(d.verify(seg, take, fighter))
             st.rerun()
         if b[2].button("Split at frame", key="split"):
@@ -162,7 +169,7 @@ with left:
     except ValueError as exc:
         st.error(str(exc))
     u1, u2 = st.columns(2)
-    if u1.button("Undo", key="undo_btn", disabled=not st.session_state["undo"]):
+    if u1.button("Undo (u)", key="undo_btn", disabled=not st.session_state["undo"]):
         edits, ids = st.session_state["undo"].pop()
         save([Edit(take, e.fighter, e.start_t, e.end_t, "undo", str(i))
               for e, i in zip(edits, ids, strict=True)], record=False)
@@ -173,3 +180,21 @@ with left:
         save(edits)
         st.rerun()
     st.dataframe(tl, hide_index=True, key="segments", height=260)
+
+# Keyboard: j/k next/previous segment, a accept (verify), u undo. Streamlit has no key
+# bindings, so a tiny script in the page clicks the buttons (ignored while typing).
+components.html("""<script>
+const doc = window.parent.document;
+if (!doc.ringsideKeys) {
+  doc.ringsideKeys = true;
+  const names = {j: "Next (j)", k: "Previous (k)", a: "Verify (a)", u: "Undo (u)"};
+  doc.addEventListener("keydown", (e) => {
+    const tag = (e.target.tagName || "").toLowerCase();
+    if (tag === "input" || tag === "textarea" || e.ctrlKey || e.metaKey || e.altKey) return;
+    const name = names[e.key];
+    if (!name) return;
+    const button = [...doc.querySelectorAll("button")].find((b) => b.innerText.trim() === name);
+    if (button && !button.disabled) { button.click(); e.preventDefault(); }
+  });
+}
+</script>""", height=0)
