@@ -84,11 +84,12 @@ def test_relabel_persists_and_timing_shows_the_histogram(server):
         page.get_by_role("link", name="Annotate").click()
         expect(page.get_by_role("button", name="Relabel")).to_be_visible(timeout=30000)
         segment = page.get_by_label("Segment")
-        page.wait_for_timeout(1500)  # let the first run settle on the review-next segment
-        before = int(segment.input_value())
+        segment.fill("3")
+        segment.press("Enter")
+        expect(segment).to_have_value("3", timeout=15000)
         page.get_by_role("heading", name="Annotate").click()
         page.keyboard.press("j")  # the keyboard shortcut for the next segment
-        expect(segment).to_have_value(str(before + 1), timeout=15000)
+        expect(segment).to_have_value("4", timeout=15000)
         page.get_by_label("or a new label").fill("browser label")
         page.get_by_label("or a new label").press("Enter")
         page.get_by_role("button", name="Relabel").click()
