@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import os
 import signal
 import sqlite3
+import subprocess
+import sys
 import time
 
 import pandas as pd
@@ -72,22 +73,29 @@ def test_export_overlays_people_on_seeds(tmp_path):
         [1.0, "cross", "ann"], [2.0, "duck", "seed"]]
 
 
-def _writer(path: str, who: str, n: int) -> None:
-    store = LabelStore(path)
-    for k in range(n):
-        store.save([Edit("t1", "A", float(k), k + 0.5, "label", f"{who}{k}")], annotator=who,
-                   base_revision=store.revision("t1"))
+_WRITER = """
+import sys
+from pipeline.label_store import Edit, LabelStore
+path, who, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
+store = LabelStore(path)
+for k in range(n):
+    store.save([Edit("t1", "A", float(k), k + 0.5, "label", f"{who}{k}")], annotator=who,
+               base_revision=store.revision("t1"))
+"""
+
+
+def _writer(path: str, who: str, n: int) -> subprocess.Popen:
+    """A separate Python process saving ``n`` edits (a plain subprocess: multiprocessing would
+    re-import whatever __main__ is, and the app tests make that a Streamlit script)."""
+    return subprocess.Popen([sys.executable, "-c", _WRITER, path, who, str(n)])
 
 
 def test_two_processes_saving_at_once_lose_nothing(tmp_path):
     path = str(tmp_path / "labels.sqlite")
     LabelStore(path)
-    procs = [mp.get_context("spawn").Process(target=_writer, args=(path, w, 40)) for w in "xy"]
+    procs = [_writer(path, w, 40) for w in "xy"]
     for p in procs:
-        p.start()
-    for p in procs:
-        p.join(120)
-        assert p.exitcode == 0
+        assert p.wait(120) == 0
     ev = LabelStore(path).events()
     assert len(ev) == 80 and ev["event_id"].is_unique
     assert set(ev["value"]) == {f"{w}{k}" for w in "xy" for k in range(40)}
@@ -96,13 +104,12 @@ def test_two_processes_saving_at_once_lose_nothing(tmp_path):
 def test_killed_writer_leaves_a_readable_store(tmp_path):
     path = str(tmp_path / "labels.sqlite")
     LabelStore(path)
-    proc = mp.get_context("spawn").Process(target=_writer, args=(path, "z", 100000))
-    proc.start()
+    proc = _writer(path, "z", 100000)
     deadline = time.time() + 60
     while time.time() < deadline and LabelStore(path).revision("t1") < 20:
         time.sleep(0.05)
     os.kill(proc.pid, signal.SIGKILL)
-    proc.join(10)
+    proc.wait(10)
     db = sqlite3.connect(path)
     assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     db.close()
