@@ -172,6 +172,7 @@ def test_agreement_view(fresh):
     row = at.dataframe[0].value.iloc[0]
     assert row["annotators"] == "ann / bob"
     assert 0.5 < row["kappa"] < 1.0 and row["boundary_f1"] == 1.0
+    assert at.metric[1].value == "1.000"  # overall boundary F1
 
 
 def test_rebuild_view_renders(fresh):

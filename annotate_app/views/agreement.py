@@ -55,4 +55,6 @@ if not rows:
 table = pd.DataFrame(rows)
 st.dataframe(table, hide_index=True, key="agreement_table")
 overall = np.average(table["kappa"].fillna(0), weights=table["frames"])
-st.metric("Overall kappa (frame-weighted)", f"{overall:.3f}")
+c1, c2 = st.columns(2)
+c1.metric("Overall kappa (frame-weighted)", f"{overall:.3f}")
+c2.metric("Overall boundary F1 (mean)", f"{table['boundary_f1'].mean():.3f}")
