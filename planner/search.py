@@ -1,0 +1,235 @@
+"""Game-tree search for the planner: plain minimax and alpha-beta over any ``Game``.
+
+Decisions need not alternate (in temporal expansion a fighter decides whenever its own action
+ends), so every node says whose decision it is. Values are from the maximiser's (fighter A's)
+point of view: ``f = S_A - S_B``. Alpha-beta returns the same value and the same root move as
+minimax: ties go to the move listed first by ``Game.moves``, whatever the search order.
+
+Written by hand: the search is small, and it has to count what it does (nodes, cutoffs, table
+hits) and work on the planner's own state type; no library offers that over arbitrary games.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Hashable, Iterator, Sequence
+from dataclasses import dataclass, field
+from typing import Generic, Protocol, TypeVar
+
+S = TypeVar("S")
+M = TypeVar("M")
+
+MAX, MIN = 1, -1
+
+
+class Game(Protocol[S, M]):
+    def moves(self, state: S) -> Sequence[M]: ...
+    def play(self, state: S, move: M) -> S: ...
+    def is_terminal(self, state: S) -> bool: ...
+    def value(self, state: S) -> float: ...
+    def to_move(self, state: S) -> int: ...  # MAX (+1) or MIN (-1)
+    def key(self, state: S) -> Hashable: ...
+
+
+@dataclass
+class SearchStats:
+    nodes: int = 0  # nodes visited
+    leaves: int = 0  # static evaluations
+    cutoffs: int = 0
+    table_hits: int = 0
+    depth: int = 0  # deepest completed iteration
+    seconds: float = 0.0
+
+
+@dataclass(frozen=True)
+class Result(Generic[M]):
+    value: float
+    move: M | None
+    stats: SearchStats
+
+
+@dataclass(frozen=True)
+class Budget:
+    """Stop searching after ``seconds`` or ``nodes`` (whichever first), or at ``depth``."""
+
+    seconds: float = math.inf
+    nodes: int = 2**62
+    depth: int = 64
+
+
+class _OutOfBudget(Exception):
+    pass
+
+
+def minimax(game: Game[S, M], state: S, depth: int) -> Result[M]:
+    """Exhaustive minimax to ``depth`` decisions (terminal states stop earlier)."""
+    stats = SearchStats()
+
+    def rec(s: S, d: int) -> tuple[float, M | None]:
+        stats.nodes += 1
+        if d == 0 or game.is_terminal(s):
+            stats.leaves += 1
+            return game.value(s), None
+        side = game.to_move(s)
+        best, best_move = -math.inf * side, None
+        for m in game.moves(s):
+            v, _ = rec(game.play(s, m), d - 1)
+            if (side == MAX and v > best) or (side == MIN and v < best):
+                best, best_move = v, m
+        return best, best_move
+
+    t0 = time.perf_counter()
+    value, move = rec(state, depth)
+    stats.depth, stats.seconds = depth, time.perf_counter() - t0
+    return Result(value, move, stats)
+
+
+_EXACT, _LOWER, _UPPER = 0, 1, 2
+
+
+@dataclass
+class Searcher(Generic[S, M]):
+    """Alpha-beta with move ordering, a transposition table and iterative deepening.
+
+    ``order(state, moves)`` may reorder moves (best first); the table keeps, per state key,
+    the depth searched, a value with its bound type, and the best move, which is tried first
+    on the next iteration.
+    """
+
+    game: Game[S, M]
+    order: Callable[[S, Sequence[M]], Sequence[M]] | None = None
+    use_table: bool = True
+    table: dict[Hashable, tuple[int, float, int, int]] = field(default_factory=dict)
+
+    def search(self, state: S, depth: int, budget: Budget | None = None,
+               stats: SearchStats | None = None) -> Result[M]:
+        """Alpha-beta to ``depth``; raises ``_OutOfBudget`` inside iterative deepening."""
+        stats = stats if stats is not None else SearchStats()
+        t0 = time.perf_counter()
+        self._budget, self._t0, self._stats = budget, t0, stats
+        value, move = self._root(state, depth)
+        stats.seconds = time.perf_counter() - t0
+        stats.depth = max(stats.depth, depth)
+        return Result(value, move, stats)
+
+    def iterate(self, state: S, budget: Budget) -> Iterator[Result[M]]:
+        """Results of depths 1, 2, ... until the budget runs out (the last is the deepest
+        completed search; a caller may stop early at any time)."""
+        stats = SearchStats()
+        t0 = time.perf_counter()
+        for depth in range(1, budget.depth + 1):
+            try:
+                result = self.search(state, depth, budget, stats)
+            except _OutOfBudget:
+                return
+            stats.seconds = time.perf_counter() - t0
+            yield Result(result.value, result.move, dataclasses.replace(stats))
+            if self.game.is_terminal(state) or result.move is None:
+                return
+
+    def best(self, state: S, budget: Budget) -> Result[M]:
+        """The deepest completed iterative-deepening result within ``budget``."""
+        results = list(self.iterate(state, budget))
+        last = results[-1] if results else None
+        if last is None:  # not even depth 1 fitted: answer with the first legal move
+            moves = self.game.moves(state)
+            return Result(self.game.value(state), moves[0] if moves else None, SearchStats())
+        return last
+
+    # -- internals
+    def _tick(self) -> None:
+        st, b = self._stats, self._budget
+        st.nodes += 1
+        if b is not None and (st.nodes >= b.nodes or (
+                st.nodes % 256 == 0 and time.perf_counter() - self._t0 >= b.seconds)):
+            raise _OutOfBudget
+
+    def _ordered(self, state: S, moves: Sequence[M]) -> list[tuple[int, M]]:
+        indexed = list(enumerate(moves))
+        if self.order is not None:
+            rank = {id(m): k for k, m in enumerate(self.order(state, moves))}
+            indexed.sort(key=lambda im: rank.get(id(im[1]), len(moves)))
+        if self.use_table:
+            entry = self.table.get(self.game.key(state))
+            if entry is not None and 0 <= entry[3] < len(moves):
+                indexed.sort(key=lambda im: im[0] != entry[3])
+        return indexed
+
+    def _root(self, state: S, depth: int) -> tuple[float, M | None]:
+        self._tick()
+        game = self.game
+        if depth == 0 or game.is_terminal(state):
+            self._stats.leaves += 1
+            return game.value(state), None
+        side = game.to_move(state)
+        moves = game.moves(state)
+        alpha, beta = -math.inf, math.inf
+        best_idx, best_val = -1, -math.inf * side
+        for idx, m in self._ordered(state, moves):
+            child = game.play(state, m)
+            if best_idx < 0:
+                v = self._ab(child, depth - 1, alpha, beta)
+            elif side == MAX:
+                # A move listed earlier than the current best wins a tie: widen by one ulp.
+                lo = math.nextafter(best_val, -math.inf) if idx < best_idx else best_val
+                v = self._ab(child, depth - 1, lo, beta)
+            else:
+                hi = math.nextafter(best_val, math.inf) if idx < best_idx else best_val
+                v = self._ab(child, depth - 1, alpha, hi)
+            better = (v > best_val or (v == best_val and idx < best_idx)) if side == MAX else (
+                v < best_val or (v == best_val and idx < best_idx))
+            if best_idx < 0 or better:
+                best_idx, best_val = idx, v
+            if side == MAX:
+                alpha = max(alpha, best_val)
+            else:
+                beta = min(beta, best_val)
+        if self.use_table:
+            self.table[game.key(state)] = (depth, best_val, _EXACT, best_idx)
+        return best_val, moves[best_idx] if best_idx >= 0 else None
+
+    def _ab(self, state: S, depth: int, alpha: float, beta: float) -> float:
+        self._tick()
+        game = self.game
+        if depth == 0 or game.is_terminal(state):
+            self._stats.leaves += 1
+            return game.value(state)
+        key = game.key(state) if self.use_table else None
+        if key is not None and (entry := self.table.get(key)) is not None and entry[0] >= depth:
+            _, v, flag, _ = entry
+            if flag == _EXACT or (flag == _LOWER and v >= beta) or (flag == _UPPER and v <= alpha):
+                self._stats.table_hits += 1
+                return v
+        side = game.to_move(state)
+        moves = game.moves(state)
+        a0, b0 = alpha, beta
+        best, best_idx = -math.inf * side, -1
+        ordered = self._ordered(state, moves)
+        for k, (idx, m) in enumerate(ordered):
+            v = self._ab(game.play(state, m), depth - 1, alpha, beta)
+            if (side == MAX and v > best) or (side == MIN and v < best):
+                best, best_idx = v, idx
+            if side == MAX:
+                alpha = max(alpha, best)
+            else:
+                beta = min(beta, best)
+            if alpha >= beta:
+                self._stats.cutoffs += k + 1 < len(ordered)  # only when moves are skipped
+                break
+        if key is not None:
+            flag = _EXACT
+            if best <= a0:
+                flag = _UPPER
+            elif best >= b0:
+                flag = _LOWER
+            self.table[key] = (depth, best, flag, best_idx)
+        return best
+
+
+def alphabeta(game: Game[S, M], state: S, depth: int, *,
+              order: Callable[[S, Sequence[M]], Sequence[M]] | None = None,
+              use_table: bool = False) -> Result[M]:
+    """One alpha-beta search to ``depth`` (no iterative deepening)."""
+    return Searcher(game, order=order, use_table=use_table).search(state, depth)
