@@ -133,6 +133,24 @@ stages:
           template: stacked_delays
           x: delay_s
           y: count
+  graph:
+    cmd: ringside graph --interim ${data.interim} --curated data/curated
+    deps:
+      - data/curated/actions.parquet
+      - ${data.interim}/features
+      - planner/motion_graph.py
+      - planner/stage.py
+    params:
+      - graph.threshold
+      - graph.neighbours
+      - graph.velocity_weight
+      - graph.min_gap_frames
+      - graph.blend_frames
+    outs:
+      - data/curated/action_graph.parquet
+    metrics:
+      - data/curated/graph_report.json:
+          cache: false
   metrics:
     cmd: ringside metrics --raw ${data.raw} --interim ${data.interim} --curated data/curated --labels ${data.labels}
     deps:

@@ -48,6 +48,13 @@ interactions:
   timing_min_count: 3      # a bin needs this many answers to count
   plot_bin_s: 0.025
 
+graph:
+  threshold: 0.6           # pose match distance (RMS over standardised pose dims) for a transition
+  neighbours: 8            # nearest neighbours searched per frame
+  velocity_weight: 0.3     # velocities' weight against positions in the windowed pose
+  min_gap_frames: 15       # a frame does not match its own neighbours in time
+  blend_frames: 6          # frames blended across a transition when clips are stitched (#8)
+
 metrics:
   boundary_margin_s: 0.1
   seed_counts: [0, 1, 3]

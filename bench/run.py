@@ -182,7 +182,7 @@ def bench_pipeline() -> dict:
            "GIT_AUTHOR_NAME": "b", "GIT_AUTHOR_EMAIL": "b@b", "GIT_COMMITTER_NAME": "b",
            "GIT_COMMITTER_EMAIL": "b@b"}
     stages = ["synth", "ingest", "labels", "features", "segment", "cluster", "interactions",
-              "metrics"]
+              "graph", "metrics"]
     out: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
         repo = Path(tmp) / "repo"

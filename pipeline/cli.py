@@ -321,6 +321,25 @@ def interactions(
 
 @app.command()
 @one_line_errors
+def graph(
+    interim: Annotated[Path, typer.Option(help="interim folder (features)")] = Path("data/interim"),
+    curated: Annotated[Path, typer.Option(help="curated folder")] = Path("data/curated"),
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Frame-level motion graph and the action-level state machine: action_graph.parquet."""
+    from planner.stage import run_graph
+
+    cfg = section(load_params(params if params.exists() else None), "graph")
+    with console.status("building the motion graph"):
+        report = run_graph(interim, curated, cfg)
+    for fighter, r in report.items():
+        console.print(f"graph {fighter}: {r['frames']} frames, {r['transitions']} transitions, "
+                      f"{r['component_share']:.1%} in the largest component, "
+                      f"{r['actions_in_graph']}/{r['actions']} actions, {r['label_pairs']} label pairs")
+
+
+@app.command()
+@one_line_errors
 def metrics(
     raw: Annotated[Path, typer.Option(help="take folders (truth.parquet)")] = Path("data/raw"),
     interim: Annotated[Path, typer.Option(help="interim folder")] = Path("data/interim"),

@@ -142,3 +142,14 @@ OFFENSE_DEFENSE_SCHEMA = _schema("offense_defense", [
     pa.field("best_delay_to_s", pa.float64(), nullable=True),
     pa.field("best_delay_success_rate", pa.float64(), nullable=True),
 ])
+
+ACTION_GRAPH_SCHEMA = _schema("action_graph", [
+    pa.field("fighter", pa.string(), nullable=False),
+    pa.field("from_take", pa.string(), nullable=False),
+    pa.field("from_segment", pa.int32(), nullable=False),
+    pa.field("from_label", pa.string(), nullable=False),
+    pa.field("to_label", pa.string(), nullable=False),
+    pa.field("to_take", pa.string(), nullable=False),
+    pa.field("to_segment", pa.int32(), nullable=False),
+    pa.field("path_cost", pa.float64(), nullable=False),
+])

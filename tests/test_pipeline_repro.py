@@ -14,7 +14,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 STAGES = ["synth", "ingest", "labels", "features", "segment", "cluster", "interactions",
-          "metrics"]
+          "graph", "metrics"]
 
 
 def _sh(cwd: Path, *cmd: str) -> subprocess.CompletedProcess:
@@ -100,7 +100,7 @@ def test_a_segmentation_parameter_reruns_only_what_follows(repo, tmp_path):
     params = yaml.safe_load((other / "params.yaml").read_text())
     params["segment"]["threshold"] = 0.45
     (other / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    assert _ran(_repro(other)) == {"segment", "cluster", "interactions", "metrics"}
+    assert _ran(_repro(other)) == {"segment", "cluster", "interactions", "graph", "metrics"}
 
 
 def test_one_annotation_reruns_only_what_follows_labels(repo, tmp_path):
@@ -109,7 +109,8 @@ def test_one_annotation_reruns_only_what_follows_labels(repo, tmp_path):
     added = _sh(other, str(BIN / "ringside"), "label", "--take", "synth_000", "--fighter", "B",
                 "--start", "3.0", "--end", "3.4", "--value", "jab", "--annotator", "ann")
     assert added.returncode == 0, added.stdout + added.stderr
-    assert _ran(_repro(other)) == {"labels", "segment", "cluster", "interactions", "metrics"}
+    assert _ran(_repro(other)) == {"labels", "segment", "cluster", "interactions", "graph",
+                                   "metrics"}
     import pandas as pd
 
     labels = pd.read_parquet(other / "data" / "labels" / "labels.parquet")

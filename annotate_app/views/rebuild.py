@@ -33,7 +33,7 @@ def progress() -> None:
         return
     text = log_path.read_text() if log_path.exists() else ""
     stages = text.count("Running stage") + text.count("didn't change, skipping")
-    st.progress(min(stages / 8, 1.0), text=f"{stages} of 8 stages")
+    st.progress(min(stages / 9, 1.0), text=f"{stages} of 9 stages")
     st.code("\n".join(text.splitlines()[-25:]) or "(starting)")
     if p.poll() is not None:
         st.cache_data.clear()
