@@ -75,7 +75,12 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
         else:
             raise ValueError(f"ActionClusterer: n_clusters must be a positive int or 'auto', "
                              f"got {self.n_clusters!r}")
-        if self.method == "spectral":
+        method = self.method
+        if method == "spectral" and X.shape[0] <= k + 1:
+            # A spectral embedding needs more segments than classes; few segments (one short
+            # capture) are clustered directly, with no more classes than segments allow.
+            method = "kmeans"
+        if method == "spectral":
             # Steps of every length, guards of every duration: classes are elongated
             # manifolds more than blobs, which a kNN graph's spectral embedding unrolls.
             graph = kneighbors_graph(z, min(self.affinity_neighbors, len(z) - 1), include_self=True)
@@ -85,7 +90,7 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
                 warnings.filterwarnings("ignore", message="Graph is not fully connected")
                 space = spectral_embedding(graph, n_components=k,
                                            random_state=self.random_state, drop_first=False)
-        elif self.method == "kmeans":
+        elif method == "kmeans":
             space = z
         else:
             raise ValueError(f"ActionClusterer: method must be 'spectral' or 'kmeans', got "

@@ -76,6 +76,11 @@ def take_responses(actions: pd.DataFrame, frames: pd.DataFrame,
     return out.astype({"defense_segment_id": "Int32"})
 
 
+TABLE_COLUMNS = ["attack_label", "defense_label", "count", "share", "success_rate", "delay_p10_s",
+                 "delay_median_s", "delay_p90_s", "best_delay_from_s", "best_delay_to_s",
+                 "best_delay_success_rate"]
+
+
 def offense_defense(responses: pd.DataFrame, cfg: Mapping[str, Any]) -> pd.DataFrame:
     """The offense/defense table (see module docstring)."""
     bin_s = float(cfg.get("timing_bin_s", 0.05))
@@ -107,7 +112,7 @@ def offense_defense(responses: pd.DataFrame, cfg: Mapping[str, Any]) -> pd.DataF
                     row["best_delay_to_s"] = (best[1] + 1) * bin_s
                     row["best_delay_success_rate"] = best[0]
             rows.append(row)
-    return pd.DataFrame(rows)
+    return pd.DataFrame(rows, columns=TABLE_COLUMNS)
 
 
 def delay_histogram(responses: pd.DataFrame, bin_s: float = 0.025) -> pd.DataFrame:

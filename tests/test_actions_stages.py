@@ -173,3 +173,23 @@ def test_interactions_recover_the_true_answers(built):
     assert hist["count"].sum() == int(pd.read_parquet(built / "curated" / "responses.parquet")
                                       ["delay_s"].notna().sum())
     assert "plotly" in (plots / "delays.html").read_text()[:5000].lower()
+
+
+def test_one_short_real_take_with_default_params(real_dir, tmp_path):
+    """The README's own-captures path: one 7-s composed take, default params (25 classes)."""
+    from pipeline.stages import run_cluster, run_features, run_interactions, run_segment
+    from planner.stage import run_graph
+
+    compose(real_dir / "dataset-1_kick_normal_001.bvh", real_dir / "dataset-1_punch_normal_001.bvh",
+            tmp_path / "captures" / "kick_vs_punch", distance=2.2)
+    ingest(tmp_path / "captures", tmp_path / "interim")
+    run_features(tmp_path / "interim")
+    run_segment(tmp_path / "interim", tmp_path / "labels", PARAMS["segment"])
+    acts = run_cluster(tmp_path / "interim", tmp_path / "labels", tmp_path / "curated",
+                       PARAMS["cluster"], PARAMS["taxonomy"])
+    assert len(acts) >= 4 and acts["cluster_id"].nunique() <= len(acts)
+    responses, table = run_interactions(tmp_path / "interim", tmp_path / "curated",
+                                        PARAMS["interactions"])
+    assert list(table.columns)[:3] == ["attack_label", "defense_label", "count"]
+    report = run_graph(tmp_path / "interim", tmp_path / "curated", PARAMS["graph"])
+    assert report["A"]["frames"] == 224
