@@ -17,15 +17,20 @@ from ruptures.metrics import precision_recall
 from pipeline.clustering import hungarian_accuracy
 
 
-def load_truth(raw: Path, take_ids: list[str]) -> pd.DataFrame | None:
-    """Truth segments of these takes, or None when any take has none (real captures)."""
+def _per_take(raw: Path, take_ids: list[str], name: str) -> pd.DataFrame | None:
+    """``raw/<take>/<name>`` of these takes, or None when any take has none (real captures)."""
     parts = []
     for tid in take_ids:
-        path = Path(raw) / tid / "truth.parquet"
+        path = Path(raw) / tid / name
         if not path.exists():
             return None
         parts.append(pd.read_parquet(path))
     return pd.concat(parts, ignore_index=True) if parts else None
+
+
+def load_truth(raw: Path, take_ids: list[str]) -> pd.DataFrame | None:
+    """Truth segments of these takes (None for takes without truth)."""
+    return _per_take(raw, take_ids, "truth.parquet")
 
 
 def _frame_labels(segs: pd.DataFrame, column: str) -> np.ndarray:
@@ -69,13 +74,8 @@ def evaluate(actions: pd.DataFrame, truth: pd.DataFrame, fps: float,
 
 
 def load_truth_responses(raw: Path, take_ids: list[str]) -> pd.DataFrame | None:
-    parts = []
-    for tid in take_ids:
-        path = Path(raw) / tid / "truth_responses.parquet"
-        if not path.exists():
-            return None
-        parts.append(pd.read_parquet(path))
-    return pd.concat(parts, ignore_index=True) if parts else None
+    """True attack/answer pairs of these takes (None for takes without truth)."""
+    return _per_take(raw, take_ids, "truth_responses.parquet")
 
 
 def _shares(responses: pd.DataFrame) -> pd.Series:

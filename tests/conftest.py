@@ -19,3 +19,29 @@ def real_dir() -> Path:
         pytest.fail(f"the real captures are expected in {REAL} (shared/data beside the repo, "
                     f"or set RINGSIDE_SHARED_DATA)")
     return REAL
+
+
+def build_small_data(dest: Path, *, takes: int, seconds: float, through: str = "interactions",
+                     **synth) -> Path:
+    """Default params, a few short synthetic takes, the data stages run up to ``through``
+    (``cluster`` or ``interactions``) in ``dest``; returns ``dest``."""
+    import copy
+
+    import yaml
+
+    from pipeline.ingest import ingest
+    from pipeline.stages import run_cluster, run_features, run_interactions, run_segment
+    from pipeline.synth.generate import generate
+
+    params = yaml.safe_load((Path(__file__).resolve().parents[1] / "params.yaml").read_text())
+    cfg = copy.deepcopy(params["synth"])
+    cfg.update(takes=takes, seconds=seconds, **synth)
+    generate(cfg, dest / "raw", dest / "labels")
+    ingest(dest / "raw", dest / "interim")
+    run_features(dest / "interim")
+    run_segment(dest / "interim", dest / "labels", params["segment"])
+    run_cluster(dest / "interim", dest / "labels", dest / "curated", params["cluster"],
+                params["taxonomy"])
+    if through == "interactions":
+        run_interactions(dest / "interim", dest / "curated", params["interactions"])
+    return dest

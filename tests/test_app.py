@@ -2,19 +2,16 @@
 
 from __future__ import annotations
 
-import copy
 import shutil
 from pathlib import Path
 
 import pandas as pd
 import pytest
 import yaml
+from conftest import build_small_data
 from streamlit.testing.v1 import AppTest
 
-from pipeline.ingest import ingest
 from pipeline.label_store import Edit, LabelStore
-from pipeline.stages import run_cluster, run_features, run_interactions, run_segment
-from pipeline.synth.generate import generate
 
 ROOT = Path(__file__).resolve().parents[1]
 APP = str(ROOT / "annotate_app" / "app.py")
@@ -23,16 +20,7 @@ PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
 
 @pytest.fixture(scope="module")
 def data_root(tmp_path_factory):
-    d = tmp_path_factory.mktemp("appdata")
-    cfg = copy.deepcopy(PARAMS["synth"])
-    cfg.update(takes=2, seconds=20)
-    generate(cfg, d / "raw", d / "labels")
-    ingest(d / "raw", d / "interim")
-    run_features(d / "interim")
-    run_segment(d / "interim", d / "labels", PARAMS["segment"])
-    run_cluster(d / "interim", d / "labels", d / "curated", PARAMS["cluster"], PARAMS["taxonomy"])
-    run_interactions(d / "interim", d / "curated", PARAMS["interactions"])
-    return d
+    return build_small_data(tmp_path_factory.mktemp("appdata"), takes=2, seconds=20)
 
 
 @pytest.fixture()

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 import os
 import socket
 import subprocess
@@ -13,11 +12,9 @@ from urllib.request import urlopen
 
 import pytest
 import yaml
+from conftest import build_small_data
 
-from pipeline.ingest import ingest
 from pipeline.label_store import LabelStore
-from pipeline.stages import run_cluster, run_features, run_interactions, run_segment
-from pipeline.synth.generate import generate
 
 ROOT = Path(__file__).resolve().parents[1]
 ARTIFACTS = ROOT / "tests" / "artifacts"
@@ -35,15 +32,7 @@ def _free_port() -> int:
 def server(tmp_path_factory):
     if not Path(CHROMIUM).exists():
         pytest.fail(f"{CHROMIUM} is missing: `make test` installs Debian's chromium")
-    d = tmp_path_factory.mktemp("browser") / "data"
-    cfg = copy.deepcopy(PARAMS["synth"])
-    cfg.update(takes=1, seconds=20)
-    generate(cfg, d / "raw", d / "labels")
-    ingest(d / "raw", d / "interim")
-    run_features(d / "interim")
-    run_segment(d / "interim", d / "labels", PARAMS["segment"])
-    run_cluster(d / "interim", d / "labels", d / "curated", PARAMS["cluster"], PARAMS["taxonomy"])
-    run_interactions(d / "interim", d / "curated", PARAMS["interactions"])
+    d = build_small_data(tmp_path_factory.mktemp("browser") / "data", takes=1, seconds=20)
     port = _free_port()
     env = {**os.environ, "RINGSIDE_DATA": str(d)}
     proc = subprocess.Popen(

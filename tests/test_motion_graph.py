@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 import json
 from pathlib import Path
 
@@ -10,11 +9,10 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from conftest import build_small_data
 from scipy.sparse.csgraph import connected_components
 
-from pipeline.ingest import ingest
-from pipeline.stages import StageError, load_features, run_cluster, run_features, run_segment
-from pipeline.synth.generate import generate
+from pipeline.stages import StageError, load_features
 from planner.motion_graph import GraphError, action_edges, build_frame_graph
 from planner.stage import run_graph
 
@@ -24,14 +22,7 @@ PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    d = tmp_path_factory.mktemp("graph")
-    cfg = copy.deepcopy(PARAMS["synth"])
-    cfg.update(takes=2, seconds=30)
-    generate(cfg, d / "raw", d / "labels")
-    ingest(d / "raw", d / "interim")
-    run_features(d / "interim")
-    run_segment(d / "interim", d / "labels", PARAMS["segment"])
-    run_cluster(d / "interim", d / "labels", d / "curated", PARAMS["cluster"], PARAMS["taxonomy"])
+    d = build_small_data(tmp_path_factory.mktemp("graph"), takes=2, seconds=30, through="cluster")
     feats, _ = load_features(d / "interim")
     return d, feats, pd.read_parquet(d / "curated" / "actions.parquet")
 
