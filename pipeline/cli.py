@@ -183,14 +183,19 @@ def label(
 @app.command()
 @one_line_errors
 def summary(
-    raw: Annotated[Path, typer.Option(help="folder of take folders")] = Path("data/raw"),
-    interim: Annotated[Path, typer.Option(help="interim folder")] = Path("data/interim"),
+    raw: Annotated[Path | None, typer.Option(help="take folders (default: data.raw)")] = None,
+    interim: Annotated[Path | None, typer.Option(help="interim folder (default: data.interim)")] = None,
+    params: ParamsOpt = Path("params.yaml"),
 ) -> None:
     """Print what the last pipeline run built: takes, frames, failures, true actions."""
     import json
 
     import pandas as pd
     from rich.table import Table
+
+    data_cfg = section(load_params(params if params.exists() else None), "data")
+    raw = raw if raw is not None else Path(data_cfg.get("raw", "data/raw"))
+    interim = interim if interim is not None else Path(data_cfg.get("interim", "data/interim"))
 
     report_path = interim / "ingest_report.json"
     if not report_path.exists():
