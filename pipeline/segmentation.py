@@ -8,9 +8,10 @@ threshold and (b) the two ends of every rest interval. Both stop short of the wi
 pauses (a fist held at full extension is far from the neutral pose).
 
 Chosen by measurement against the generator's truth (``python -m bench.segment_methods``):
-on the first default take this detector reaches boundary F1 0.95 at +-0.1 s in 6 ms per
-take; ruptures' KernelCPD (rbf kernel, PELT) reaches at best 0.61 on the same signal and
-0.50 on the upper-body velocities, at 0.8-2 s per take and quadratic cost in its length.
+on the first default take the minima and rest edges alone reach boundary F1 0.97 at
++-0.1 s in 6 ms per take; ruptures' KernelCPD (rbf kernel, PELT) reaches at best 0.55 on the
+same signal and 0.49 on the upper-body velocities, at 0.8-2 s per take and quadratic cost in
+its length.
 A third kind of boundary: the root speed collapsing within a few frames while the upper body
 is near its neutral pose, which is how a defense cutting a step short looks (F1 0.974 ->
 0.985 on the default takes; the deviation gate keeps out the end of a strike's step-in).
