@@ -54,6 +54,15 @@ def test_takes_view(fresh):
     table = at.dataframe[0].value
     assert list(table["take"]) == ["synth_000", "synth_001"]
     assert (table["actions"] > 10).all() and (~table["stale"]).all()
+    assert (table["verified_share"] == 0).all()
+    store = LabelStore(fresh / "labels" / "labels.sqlite")
+    store.save([Edit("synth_001", "B", 1.0, 1.5, "label", "jab"),
+                Edit("synth_001", "B", 1.0, 1.5, "verify")], annotator="bob", base_revision=0)
+    store.save([Edit("synth_001", "B", 1.0, 1.5, "verify")], annotator="bob", base_revision=2)
+    table = at.run().dataframe[0].value.set_index("take")
+    n = table.loc["synth_001", "actions"]
+    assert table.loc["synth_001", "verified_share"] == round(1 / n, 3)  # one range, verified twice
+    assert table.loc["synth_001", "last_annotator"] == "bob" and table.loc["synth_001", "stale"]
 
 
 def _annotate(at: AppTest) -> AppTest:

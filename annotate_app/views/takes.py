@@ -14,7 +14,9 @@ if not takes:
     st.info(f"No takes in {data.frames_dir}: run `make run` first.")
     st.stop()
 actions = data.actions()
-events = data.store().events()
+store = data.store()
+events = store.events()
+current = store.current_labels()
 actions_path = data.curated / "actions.parquet"
 built = actions_path.stat().st_mtime if actions_path.exists() else 0.0
 rows = []
@@ -22,7 +24,7 @@ for take in takes:
     acts = actions[actions["take_id"] == take] if len(actions) else actions
     ev = events[events["take_id"] == take]
     labelled = ev[ev["op"] == "label"]
-    verified = ev[ev["op"] == "verify"]
+    verified = current[(current["take_id"] == take) & current["verified"]]
     last = ev.iloc[-1] if len(ev) else None
     newest = pd.Timestamp(last["created_at"]).timestamp() if last is not None else 0.0
     rows.append({
