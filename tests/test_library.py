@@ -1,0 +1,53 @@
+"""The planner's action library from the curated tables."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+from conftest import build_small_data
+
+from planner.library import LibraryError, build_library, load_library
+
+
+@pytest.fixture(scope="module")
+def curated(tmp_path_factory):
+    return build_small_data(tmp_path_factory.mktemp("lib"), takes=2, seconds=40) / "curated"
+
+
+def test_library_summarises_each_fighters_actions(curated):
+    lib = load_library(curated)
+    assert set(lib.kinds) == {"A", "B"}
+    for kinds in lib.kinds.values():
+        for k in kinds.values():
+            assert k.duration_s > 0 and k.count >= 1
+            if k.category == "attack":
+                assert k.limb in {"l_hand", "r_hand", "l_foot", "r_foot"}
+                assert k.impact_s is not None and 0 <= k.impact_s <= k.duration_s * 1.5
+        if "step_forward" in kinds:
+            assert kinds["step_forward"].dz > 0.05
+        if "step_backward" in kinds:
+            assert kinds["step_backward"].dz < -0.05
+    table = pd.read_parquet(curated / "offense_defense.parquet")
+    row = table[table["defense_label"] != "none"].iloc[0]
+    assert lib.success(row["attack_label"], row["defense_label"]) == row["success_rate"]
+
+
+def test_attack_nobody_answered_gets_the_fallback(curated):
+    actions = pd.read_parquet(curated / "actions.parquet")
+    table = pd.read_parquet(curated / "offense_defense.parquet")
+    some_attack = table["attack_label"].iloc[0]
+    lib = build_library(actions, table[table["attack_label"] != some_attack])
+    assert some_attack in lib.unanswered
+    assert lib.success(some_attack, "parry") == 0.0
+
+
+def test_missing_table_or_column_is_a_clear_error(curated, tmp_path):
+    with pytest.raises(LibraryError, match="actions.parquet: missing"):
+        load_library(tmp_path)
+    (tmp_path / "actions.parquet").write_bytes((curated / "actions.parquet").read_bytes())
+    pd.read_parquet(curated / "offense_defense.parquet").drop(columns=["success_rate"]).to_parquet(
+        tmp_path / "offense_defense.parquet")
+    with pytest.raises(ValueError, match="offense_defense.parquet: missing column.*success_rate"):
+        load_library(tmp_path)
+    with pytest.raises(LibraryError, match="empty"):
+        build_library(pd.read_parquet(curated / "actions.parquet").iloc[:0], pd.DataFrame())
