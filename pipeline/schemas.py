@@ -42,7 +42,8 @@ def _schema(name: str, fields: list[pa.Field]) -> pa.Schema:
 
 
 # Segments as the synthetic generator knows them to be (no stage reads them but metrics).
-TRUTH_SCHEMA = _schema("truth", [
+# Where a segment lies: shared by the true segments, the segments and the actions.
+_SPAN_FIELDS = [
     pa.field("take_id", pa.string(), nullable=False),
     pa.field("fighter", pa.string(), nullable=False),
     pa.field("segment_id", pa.int32(), nullable=False),
@@ -50,20 +51,29 @@ TRUTH_SCHEMA = _schema("truth", [
     pa.field("end_frame", pa.int32(), nullable=False),
     pa.field("start_t", pa.float64(), nullable=False),
     pa.field("end_t", pa.float64(), nullable=False),
+]
+
+TRUTH_SCHEMA = _schema("truth", _SPAN_FIELDS + [
     pa.field("label", pa.string(), nullable=False),
     pa.field("category", pa.string(), nullable=False),
 ])
 
-TRUTH_RESPONSES_SCHEMA = _schema("truth_responses", [
+# Attack/answer pairs: the attack's fields, then the answer's (shared by truth and responses).
+_ATTACK_FIELDS = [
     pa.field("take_id", pa.string(), nullable=False),
     pa.field("attacker", pa.string(), nullable=False),
     pa.field("attack_segment_id", pa.int32(), nullable=False),
     pa.field("attack_label", pa.string(), nullable=False),
     pa.field("attack_start_t", pa.float64(), nullable=False),
+]
+_ANSWER_FIELDS = [
     pa.field("defender", pa.string(), nullable=False),
     pa.field("defense_segment_id", pa.int32(), nullable=True),
     pa.field("defense_label", pa.string(), nullable=True),
     pa.field("delay_s", pa.float64(), nullable=True),
+]
+
+TRUTH_RESPONSES_SCHEMA = _schema("truth_responses", _ATTACK_FIELDS + _ANSWER_FIELDS + [
     pa.field("outcome", pa.string(), nullable=False),
     # What the generator drew; differs from defense_label when a defense began too late to
     # be seen before the strike landed (then defense_label is null).
@@ -81,14 +91,7 @@ SEED_LABELS_SCHEMA = _schema("seed_labels", [
     pa.field("annotator", pa.string(), nullable=False),
 ])
 
-_SEGMENT_FIELDS = [
-    pa.field("take_id", pa.string(), nullable=False),
-    pa.field("fighter", pa.string(), nullable=False),
-    pa.field("segment_id", pa.int32(), nullable=False),
-    pa.field("start_frame", pa.int32(), nullable=False),
-    pa.field("end_frame", pa.int32(), nullable=False),
-    pa.field("start_t", pa.float64(), nullable=False),
-    pa.field("end_t", pa.float64(), nullable=False),
+_SEGMENT_FIELDS = _SPAN_FIELDS + [
     pa.field("boundary_source", pa.string(), nullable=False),
     pa.field("boundary_confidence", pa.float64(), nullable=False),
 ]
@@ -114,17 +117,9 @@ def table_from_frame(df: pd.DataFrame, schema: pa.Schema) -> pa.Table:
     check_columns(pa.Table.from_pandas(df.iloc[:0], preserve_index=False), schema, "table")
     return pa.Table.from_pandas(df[schema.names], schema=schema, preserve_index=False)
 
-RESPONSES_SCHEMA = _schema("responses", [
-    pa.field("take_id", pa.string(), nullable=False),
-    pa.field("attacker", pa.string(), nullable=False),
-    pa.field("attack_segment_id", pa.int32(), nullable=False),
-    pa.field("attack_label", pa.string(), nullable=False),
-    pa.field("attack_start_t", pa.float64(), nullable=False),
+RESPONSES_SCHEMA = _schema("responses", _ATTACK_FIELDS + [
     pa.field("impact_t", pa.float64(), nullable=False),
-    pa.field("defender", pa.string(), nullable=False),
-    pa.field("defense_segment_id", pa.int32(), nullable=True),
-    pa.field("defense_label", pa.string(), nullable=True),
-    pa.field("delay_s", pa.float64(), nullable=True),
+] + _ANSWER_FIELDS + [
     pa.field("closest_m", pa.float64(), nullable=False),
     pa.field("outcome", pa.string(), nullable=False),
 ])

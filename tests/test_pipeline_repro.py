@@ -85,22 +85,23 @@ def test_metrics_and_plots_need_no_code(repo):
     assert plots.returncode == 0 and (repo / "plots_out" / "index.html").exists()
 
 
-def test_a_new_seed_reruns_everything(repo, tmp_path):
-    other = _copy_repo(tmp_path / "seeded")
+def _ran_after_param_change(dest: Path, section: str, key: str, value: object) -> set[str]:
+    """A fresh copy, run once, one parameter changed: the stages the second run ran."""
+    other = _copy_repo(dest)
     _repro(other)
     params = yaml.safe_load((other / "params.yaml").read_text())
-    params["synth"]["seed"] = 12345
+    params[section][key] = value
     (other / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    assert _ran(_repro(other)) == set(STAGES)
+    return _ran(_repro(other))
+
+
+def test_a_new_seed_reruns_everything(repo, tmp_path):
+    assert _ran_after_param_change(tmp_path / "seeded", "synth", "seed", 12345) == set(STAGES)
 
 
 def test_a_segmentation_parameter_reruns_only_what_follows(repo, tmp_path):
-    other = _copy_repo(tmp_path / "tuned")
-    _repro(other)
-    params = yaml.safe_load((other / "params.yaml").read_text())
-    params["segment"]["threshold"] = 0.45
-    (other / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    assert _ran(_repro(other)) == {"segment", "cluster", "interactions", "graph", "metrics"}
+    assert _ran_after_param_change(tmp_path / "tuned", "segment", "threshold", 0.45) == {
+        "segment", "cluster", "interactions", "graph", "metrics"}
 
 
 def test_one_annotation_reruns_only_what_follows_labels(repo, tmp_path):
