@@ -186,3 +186,31 @@ synth:
     block_stop_m: 0.2
     standoff_m: {hit: 0.07, miss: 0.15}   # wrist/ankle stop short of the target
     jitter: {angle_deg: 0.03, position_m: 0.0004}
+
+# The planner (#7): the bout model, pruning, search budget and the fighting styles.
+planner:
+  min_separation_m: 0.45   # pelvis to pelvis: closer is interpenetration (pruned, penalised)
+  max_turn_deg: 40         # each action may re-face the opponent by this much
+  back_turn_deg: 90        # ending an action facing further away than this = turning the back
+  land_threshold: 0.5      # the planner's model: a strike this likely to land lands (and cuts)
+  reach_m: {l_hand: 0.66, r_hand: 0.66, l_foot: 0.82, r_foot: 0.82}   # pelvis to pelvis
+  reach_soft_m: 0.12       # the chance of landing falls to 0 this far beyond reach
+  range_sd_m: 0.2          # F_loc: width of the preferred-range bump
+  face_weight: 0.5         # F_loc: facing the opponent against being at range
+  overlap_penalty: 5.0     # F_loc: per share of min_separation_m the bodies overlap
+  duration_cost: 0.3       # F_control: per second of action
+  usage_cost: 0.05         # F_control: per earlier use of the same label in the search
+  damage: {jab: 1.0, cross: 1.6, lead_hook: 1.4, rear_hook: 1.8, lead_uppercut: 1.4,
+           rear_uppercut: 1.8, body_shot: 1.3, front_kick: 1.5, roundhouse_kick: 2.2}
+  default_damage: 1.0      # attacks the table above does not list (annotators' new labels)
+  reactions: {body_shot: body_hit, front_kick: body_hit, roundhouse_kick: stagger}
+  default_reaction: head_hit
+  beam: [4, 3, 2]          # moves kept per decision after pruning (best immediate effect), per second ahead
+  # Per decision (iterative deepening). Nodes keep bouts the same on any machine; a time
+  # limit (seconds, > 0) makes them depend on the machine's speed, so it is off (0) by default.
+  budget: {nodes: 20000, seconds: 0}
+  styles:
+    short: {horizon_s: 1.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0}
+    long: {horizon_s: 3.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0}
+    outboxer: {horizon_s: 2.0, range_m: 1.25, wl: 1.5, wf: 0.7, wc: 1.0}
+    infighter: {horizon_s: 2.0, range_m: 0.7, wl: 0.8, wf: 1.5, wc: 0.6}

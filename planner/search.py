@@ -41,6 +41,7 @@ class SearchStats:
     table_hits: int = 0
     depth: int = 0  # deepest completed iteration
     seconds: float = 0.0
+    complete: bool = False  # the last iteration reached a terminal state on every line
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,7 @@ def minimax(game: Game[S, M], state: S, depth: int) -> Result[M]:
         stats.nodes += 1
         if d == 0 or game.is_terminal(s):
             stats.leaves += 1
+            stats.depth = max(stats.depth, depth - d)
             return game.value(s), None
         side = game.to_move(s)
         best, best_move = -math.inf * side, None
@@ -82,11 +84,12 @@ def minimax(game: Game[S, M], state: S, depth: int) -> Result[M]:
 
     t0 = time.perf_counter()
     value, move = rec(state, depth)
-    stats.depth, stats.seconds = depth, time.perf_counter() - t0
+    stats.seconds = time.perf_counter() - t0  # stats.depth: the deepest line searched
     return Result(value, move, stats)
 
 
 _EXACT, _LOWER, _UPPER = 0, 1, 2
+_WHOLE = 2**62  # table depth of a subtree searched to its end
 
 
 @dataclass
@@ -109,7 +112,9 @@ class Searcher(Generic[S, M]):
         stats = stats if stats is not None else SearchStats()
         t0 = time.perf_counter()
         self._budget, self._t0, self._stats = budget, t0, stats
+        self._cuts = 0  # leaves cut by the depth limit (not terminal)
         value, move = self._root(state, depth)
+        stats.complete = self._cuts == 0
         stats.seconds = time.perf_counter() - t0
         stats.depth = max(stats.depth, depth)
         return Result(value, move, stats)
@@ -126,8 +131,8 @@ class Searcher(Generic[S, M]):
                 return
             stats.seconds = time.perf_counter() - t0
             yield Result(result.value, result.move, dataclasses.replace(stats))
-            if self.game.is_terminal(state) or result.move is None:
-                return
+            if stats.complete or result.move is None:
+                return  # deeper iterations would search the same tree again
 
     def best(self, state: S, budget: Budget) -> Result[M]:
         """The deepest completed iterative-deepening result within ``budget``."""
@@ -162,6 +167,7 @@ class Searcher(Generic[S, M]):
         game = self.game
         if depth == 0 or game.is_terminal(state):
             self._stats.leaves += 1
+            self._cuts += depth == 0 and not game.is_terminal(state)
             return game.value(state), None
         side = game.to_move(state)
         moves = game.moves(state)
@@ -193,18 +199,23 @@ class Searcher(Generic[S, M]):
     def _ab(self, state: S, depth: int, alpha: float, beta: float) -> float:
         self._tick()
         game = self.game
-        if depth == 0 or game.is_terminal(state):
+        if game.is_terminal(state):
             self._stats.leaves += 1
+            return game.value(state)
+        if depth == 0:
+            self._stats.leaves += 1
+            self._cuts += 1
             return game.value(state)
         key = game.key(state) if self.use_table else None
         if key is not None and (entry := self.table.get(key)) is not None and entry[0] >= depth:
-            _, v, flag, _ = entry
+            d_entry, v, flag, _ = entry
             if flag == _EXACT or (flag == _LOWER and v >= beta) or (flag == _UPPER and v <= alpha):
                 self._stats.table_hits += 1
+                self._cuts += d_entry < _WHOLE  # that value came from a depth-limited search
                 return v
         side = game.to_move(state)
         moves = game.moves(state)
-        a0, b0 = alpha, beta
+        a0, b0, cuts0 = alpha, beta, self._cuts
         best, best_idx = -math.inf * side, -1
         ordered = self._ordered(state, moves)
         for k, (idx, m) in enumerate(ordered):
@@ -224,7 +235,8 @@ class Searcher(Generic[S, M]):
                 flag = _UPPER
             elif best >= b0:
                 flag = _LOWER
-            self.table[key] = (depth, best, flag, best_idx)
+            # A subtree searched to its terminal states holds for any depth.
+            self.table[key] = (depth if self._cuts > cuts0 else _WHOLE, best, flag, best_idx)
         return best
 
 

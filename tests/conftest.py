@@ -24,7 +24,7 @@ def real_dir() -> Path:
 def build_small_data(dest: Path, *, takes: int, seconds: float, through: str = "interactions",
                      **synth) -> Path:
     """Default params, a few short synthetic takes, the data stages run up to ``through``
-    (``cluster`` or ``interactions``) in ``dest``; returns ``dest``."""
+    (``cluster``, ``interactions`` or ``graph``) in ``dest``; returns ``dest``."""
     import copy
 
     import yaml
@@ -42,6 +42,10 @@ def build_small_data(dest: Path, *, takes: int, seconds: float, through: str = "
     run_segment(dest / "interim", dest / "labels", params["segment"])
     run_cluster(dest / "interim", dest / "labels", dest / "curated", params["cluster"],
                 params["taxonomy"])
-    if through == "interactions":
+    if through in ("interactions", "graph"):
         run_interactions(dest / "interim", dest / "curated", params["interactions"])
+    if through == "graph":
+        from planner.stage import run_graph
+
+        run_graph(dest / "interim", dest / "curated", params["graph"])
     return dest

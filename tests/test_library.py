@@ -11,7 +11,8 @@ from planner.library import LibraryError, build_library, load_library
 
 @pytest.fixture(scope="module")
 def curated(tmp_path_factory):
-    return build_small_data(tmp_path_factory.mktemp("lib"), takes=2, seconds=40) / "curated"
+    return build_small_data(tmp_path_factory.mktemp("lib"), takes=2, seconds=40,
+                            through="graph") / "curated"
 
 
 def test_library_summarises_each_fighters_actions(curated):
@@ -44,10 +45,40 @@ def test_attack_nobody_answered_gets_the_fallback(curated):
 def test_missing_table_or_column_is_a_clear_error(curated, tmp_path):
     with pytest.raises(LibraryError, match="actions.parquet: missing"):
         load_library(tmp_path)
-    (tmp_path / "actions.parquet").write_bytes((curated / "actions.parquet").read_bytes())
+    for name in ("actions", "action_graph"):
+        (tmp_path / f"{name}.parquet").write_bytes((curated / f"{name}.parquet").read_bytes())
     pd.read_parquet(curated / "offense_defense.parquet").drop(columns=["success_rate"]).to_parquet(
         tmp_path / "offense_defense.parquet")
     with pytest.raises(ValueError, match="offense_defense.parquet: missing column.*success_rate"):
         load_library(tmp_path)
     with pytest.raises(LibraryError, match="empty"):
         build_library(pd.read_parquet(curated / "actions.parquet").iloc[:0], pd.DataFrame())
+
+
+def _graph_without(curated, fighter, label):
+    """The action graph with every edge into ``label`` of ``fighter`` removed."""
+    g = pd.read_parquet(curated / "action_graph.parquet")
+    return g[~((g["fighter"] == fighter) & (g["to_label"] == label))]
+
+
+def test_unreachable_labels_are_dropped_and_listed(curated):
+    actions = pd.read_parquet(curated / "actions.parquet")
+    table = pd.read_parquet(curated / "offense_defense.parquet")
+    full = build_library(actions, table, pd.read_parquet(curated / "action_graph.parquet"))
+    assert full.dropped["A"] == () and "jab" in full.playable("A")
+    assert all(b in full.successors["A"] for a in full.successors["A"]
+               for b in full.successors["A"][a])
+    cut = build_library(actions, table, _graph_without(curated, "A", "jab"))
+    assert cut.dropped["A"] == ("jab",)
+    assert "jab" not in cut.playable("A") and "jab" in cut.playable("B")
+    assert not any("jab" in nxt for nxt in cut.successors["A"].values())
+    # Natural successors cost no bridging time; a bridge is never negative.
+    assert min(c for nxt in full.successors["A"].values() for c in nxt.values()) == 0.0
+
+
+def test_no_way_back_to_guard_is_a_clear_error(curated):
+    actions = pd.read_parquet(curated / "actions.parquet")
+    table = pd.read_parquet(curated / "offense_defense.parquet")
+    with pytest.raises(LibraryError, match="fighter B: the action graph leaves no playable set "
+                                           "with 'guard'"):
+        build_library(actions, table, _graph_without(curated, "B", "guard"))

@@ -1,0 +1,67 @@
+"""One fighter's decision: search the bout game from a state and report what the search did."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from planner.game import SIDES, BoutGame, Move, State
+from planner.library import ActionLibrary, load_library
+from planner.search import Budget, Searcher, minimax
+from planner.styles import Rules, Style, load_rules, style
+
+SEARCHES = ("alphabeta", "minimax")
+_MAX_DEPTH = 64  # decisions; the horizon ends every line long before (actions last >= 0.1 s)
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What one search chose and how: nodes visited, cutoffs, table hits, the depth reached
+    (decisions ahead) and whether it searched every line to the horizon."""
+
+    fighter: str
+    t: float
+    label: str
+    value: float
+    nodes: int
+    cutoffs: int
+    table_hits: int
+    depth: int
+    complete: bool
+    seconds: float
+
+
+class Planner:
+    """Decides for whichever fighter's action ends next, with that fighter's horizon; both
+    fighters are modelled with their own styles (A maximises f = S_A - S_B, B minimises it)."""
+
+    def __init__(self, library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
+                 search: str = "alphabeta") -> None:
+        if search not in SEARCHES:
+            raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}")
+        self.model = BoutGame(library, styles, rules)
+        self.search, self.rules = search, rules
+
+    def decide(self, state: State) -> tuple[Move, Decision]:
+        game = self.model.for_decision(state)
+        if self.search == "minimax":
+            result = minimax(game, state, _MAX_DEPTH)
+        else:
+            budget = Budget(seconds=self.rules.budget_s, nodes=self.rules.budget_nodes,
+                            depth=_MAX_DEPTH)
+            result = Searcher(game, order=game.order).best(state, budget)
+        move = result.move
+        if move is None:  # cannot happen while the horizon lies ahead; say so if it does
+            raise RuntimeError(f"no move found at t={state.t:.3f} s")
+        st = result.stats
+        complete = st.complete if self.search == "alphabeta" else True
+        return move, Decision(SIDES[game.side(state)], state.t, move.label, result.value,
+                              st.nodes, st.cutoffs, st.table_hits, st.depth, complete, st.seconds)
+
+
+def planner_from_params(curated: Path, params: dict[str, Any], a: str, b: str,
+                        search: str = "alphabeta") -> Planner:
+    """A planner over the curated tables with styles ``a`` and ``b`` from params.yaml."""
+    cfg = params.get("planner") or {}
+    return Planner(load_library(curated), (style(cfg, a), style(cfg, b)), load_rules(cfg), search)

@@ -1,0 +1,486 @@
+"""A bout as a two-player game over actions of different durations ("temporal expansion").
+
+State: both fighters' ground position and heading at the start and end of the action each is
+in, when it started and ends, when its strike lands, the damage it has taken and how often it
+used each label; immutable tuples, cheap to copy and hashable (the transposition table's key).
+
+Temporal expansion: a decision node appears whenever a fighter's current action ends; the
+other fighter's action keeps running across it. When a strike's impact time comes, it is
+resolved against what the victim is doing then: the chance it lands is the geometry (in reach,
+attacker facing the victim) times one minus the success rate of the victim's defense from the
+offense/defense table (0 when the defense started later than the latest start that ever
+worked). A strike the model expects to land (chance >= ``land_threshold``) cuts the victim's
+action and inserts a forced reaction (no choice). **Simultaneity rule:** when both actions end
+at the same instant, A decides first and B decides next, at the same time, knowing A's choice
+(B's decision is the next node, before any time passes).
+
+Objective per fighter, ``S = wl*F_loc + wf*F_fight + wc*F_control``, added up action by action:
+F_loc (at the end of each chosen action, times its duration) rewards being at the style's
+preferred range and facing the opponent and penalises overlap; F_fight credits the attacker
+with each strike's expected damage and the defender with the damage its defense avoids;
+F_control charges each action its duration and how often the label was used. Leaves score
+``f = S_A - S_B`` summed over the route; A maximises it, B minimises it.
+
+Pruning (moves whose immediate effect is poor never enter the tree): ending an action with the
+back to the opponent, bodies closer than ``min_separation_m``, and ignoring an incoming strike
+(any move under which it would land, when another move avoids it); then the ``beam`` moves of
+best immediate effect are kept. If every move is pruned, the unpruned ones are kept (a fighter
+always has a move).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Hashable, Sequence
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from planner.library import ActionLibrary, LibraryError
+from planner.search import MAX, MIN
+from planner.styles import Rules, Style
+
+INF = math.inf
+_ZERO = np.zeros(1)
+SIDES = ("A", "B")
+
+
+class Body(NamedTuple):
+    """One fighter: the action it is in, where it started and where it will end."""
+
+    label: int
+    start: float
+    end: float
+    x0: float
+    z0: float
+    yaw0: float  # radians; 0 faces +z, pi/2 faces +x
+    x1: float
+    z1: float
+    yaw1: float
+    impact: float  # when its strike lands (inf: none pending)
+    damage: float  # expected damage taken so far
+    hits: int  # strikes of its own that landed
+    defenses: int  # strikes against it its defenses stopped
+    usage: tuple[int, ...]  # per label index: times chosen
+
+
+class State(NamedTuple):
+    a: Body
+    b: Body
+    score: float  # f = S_A - S_B so far
+
+    @property
+    def t(self) -> float:
+        """The time of the next decision."""
+        return min(self.a.end, self.b.end)
+
+
+class Move(NamedTuple):
+    label: str
+    child: State  # the state at the next decision
+    gain: float  # immediate effect from the mover's point of view (for ordering and beam)
+    body: Body  # the mover as it starts the action (before any strike resolves)
+
+
+@dataclass(frozen=True)
+class Kind:
+    """What the game needs of one label for one fighter (times in seconds, angles in rad)."""
+
+    index: int
+    label: str
+    category: str
+    duration: float
+    dx: float
+    dz: float
+    dyaw: float
+    impact: float  # seconds after the start; inf if not a strike
+    reach: float
+    damage: float
+
+
+def position(body: Body, t: float) -> tuple[float, float, float]:
+    """(x, z, yaw) of ``body`` at time ``t`` (linear through its action; still outside it)."""
+    span = body.end - body.start
+    f = 1.0 if span <= 0 else min(max((t - body.start) / span, 0.0), 1.0)
+    return (body.x0 + (body.x1 - body.x0) * f, body.z0 + (body.z1 - body.z0) * f,
+            body.yaw0 + (body.yaw1 - body.yaw0) * f)
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def _wrap_v(angle: np.ndarray) -> np.ndarray:
+    return (angle + np.pi) % (2 * np.pi) - np.pi
+
+
+def _at(body: Body, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``position`` (x, z) of ``body`` at each of the times ``t``."""
+    span = body.end - body.start
+    if span <= 0:
+        return body.x1 + 0.0 * t, body.z1 + 0.0 * t
+    f = np.minimum(np.maximum((t - body.start) / span, 0.0), 1.0)
+    return body.x0 + (body.x1 - body.x0) * f, body.z0 + (body.z1 - body.z0) * f
+
+
+def facing_error(x: float, z: float, yaw: float, ox: float, oz: float) -> float:
+    """Angle (radians, 0..pi) between a heading and the direction to the opponent."""
+    return abs(_wrap(math.atan2(ox - x, oz - z) - yaw))
+
+
+class _Choices(NamedTuple):
+    """One fighter's possible next actions after one label, as arrays over those actions."""
+
+    labels: np.ndarray
+    bridge: np.ndarray  # seconds of frame path before the action proper
+    duration: np.ndarray
+    dx: np.ndarray
+    dz: np.ndarray
+    dyaw: np.ndarray
+    impact: np.ndarray  # seconds after the action's start; inf if not a strike
+    reach: np.ndarray
+    damage: np.ndarray  # 0 for actions that are not strikes
+    any_attack: bool
+    answer: np.ndarray  # (this action as a strike, victim's label) -> success of that defense
+    latest: np.ndarray
+    answered: np.ndarray  # (incoming strike, this action as its defense) -> success
+    answer_latest: np.ndarray
+
+
+class _Candidates(NamedTuple):
+    """The candidates of one decision: where each would take the mover, and its effect."""
+
+    labels: np.ndarray
+    t: float  # decision time
+    yaw: float  # heading after re-facing
+    begin: np.ndarray
+    end: np.ndarray
+    ex: np.ndarray
+    ez: np.ndarray
+    eyaw: np.ndarray
+    d: np.ndarray  # distance at the end
+    cos_err: np.ndarray  # cosine of the facing error at the end
+    gain: np.ndarray  # F_loc + F_control, weighted
+    prospect: np.ndarray  # F_fight of a strike if the opponent carried on
+    impact: np.ndarray
+
+
+Outcome = Callable[[float], bool]  # chance -> did it land (the planner: chance >= threshold)
+
+
+class BoutGame:
+    """The Game protocol (planner.search) over bout states, for one decision's search.
+
+    ``styles`` are A's and B's; the search from a decision at time ``t0`` stops at
+    ``t0 + horizon_s`` (the deciding fighter's horizon).
+    """
+
+    def __init__(self, library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
+                 fighters: tuple[str, str] = SIDES) -> None:
+        self.library, self.styles, self.rules, self.fighters = library, styles, rules, fighters
+        labels = sorted({lb for f in fighters for lb in library.playable(f)})
+        self.labels = labels
+        self.index = {lb: i for i, lb in enumerate(labels)}
+        self.kinds: list[dict[int, Kind]] = []
+        self.choices: list[dict[int, tuple[int, ...]]] = []  # side -> label -> successors
+        self.bridge: list[dict[tuple[int, int], float]] = []
+        for f in fighters:
+            if f not in library.kinds:
+                raise LibraryError(f"no actions of fighter {f!r} in the curated tables")
+            kinds = {}
+            for lb in library.playable(f):
+                k = library.kinds[f][lb]
+                reach = rules.reach_m.get(k.limb or "", 0.0) if k.category == "attack" else 0.0
+                kinds[self.index[lb]] = Kind(
+                    self.index[lb], lb, k.category, max(k.duration_s, 1e-3), k.dx, k.dz,
+                    math.radians(k.dyaw),
+                    # a strike lands within its own action, or its result would be lost
+                    min(k.impact_s, k.duration_s) if k.category == "attack"
+                    and k.impact_s is not None else INF,
+                    reach, rules.damage.get(lb, rules.default_damage))
+            self.kinds.append(kinds)
+            succ = library.successors.get(f) or {lb: dict.fromkeys(kinds) for lb in kinds}
+            self.choices.append({self.index[a]: tuple(sorted(
+                self.index[b] for b in nxt if self.kinds[-1][self.index[b]].category != "reaction"))
+                for a, nxt in succ.items()})
+            self.bridge.append({(self.index[a], self.index[b]): c for a, nxt in succ.items()
+                                for b, c in nxt.items() if isinstance(c, float)})
+        self.answers = {(self.index[a], self.index[d]): s for (a, d), s in library.answers.items()
+                        if a in self.index and d in self.index}
+        self.latest = {(self.index[a], self.index[d]): s for (a, d), s in library.latest.items()
+                       if a in self.index and d in self.index}
+        self.reaction = [self._reactions(side) for side in (0, 1)]
+        self.guard = self.index["guard"]
+        n = len(labels)
+        self._answer = np.zeros((n, n))
+        self._latest = np.full((n, n), INF)
+        for (a, d), v in self.answers.items():
+            self._answer[a, d] = v
+            self._latest[a, d] = self.latest.get((a, d), INF)
+        self._table = [self._choices_table(side) for side in (0, 1)]
+        self._cos_back = math.cos(rules.back_turn_rad)
+        self._moves: dict[State, list[Move]] = {}
+        self.t0 = 0.0
+        self.horizon_end = INF
+        self.outcome: Outcome = lambda p: p >= rules.land_threshold
+
+    def _choices_table(self, side: int) -> dict[int, _Choices]:
+        out = {}
+        kinds = self.kinds[side]
+        for cur, nxt in self.choices[side].items():
+            ks = [kinds[i] for i in nxt]
+            idx = np.array(nxt, dtype=np.intp)
+            strike = np.array([k.category == "attack" for k in ks], dtype=bool)
+            col = {f: np.array([getattr(k, f) for k in ks], dtype=float)
+                   for f in ("duration", "dx", "dz", "dyaw", "impact", "reach", "damage")}
+            out[cur] = _Choices(
+                idx, np.array([self.bridge[side].get((cur, i), 0.0) for i in nxt]),
+                col["duration"], col["dx"], col["dz"], col["dyaw"],
+                np.where(strike, col["impact"], col["duration"]), col["reach"],
+                np.where(strike, col["damage"], 0.0), bool(strike.any()),
+                self._answer[idx], self._latest[idx], self._answer[:, idx].copy(),
+                self._latest[:, idx].copy())
+        return out
+
+    def _reactions(self, side: int) -> dict[int, int]:
+        """attack label -> the reaction it forces (params, else any reaction the fighter has)."""
+        kinds = self.kinds[side]
+        have = {k.label: i for i, k in kinds.items() if k.category == "reaction"}
+        if not have:
+            raise LibraryError(f"fighter {self.fighters[side]!r} has no reaction actions: "
+                               f"a landed strike could not be shown")
+        fallback = have.get(self.rules.default_reaction, min(have.values()))
+        return {i: have.get(self.rules.reactions.get(lb, ""), fallback)
+                for lb, i in self.index.items()}
+
+    # -- starting states
+    def start(self, distance: float = 1.0, t: float = 0.0) -> State:
+        """Both fighters in guard, facing each other ``distance`` apart (A at the origin)."""
+        usage = (0,) * len(self.labels)
+        a = self._body(0, self.guard, t, 0.0, 0.0, 0.0, usage)
+        b = self._body(1, self.guard, t, 0.0, distance, math.pi, usage)
+        return State(a, b, 0.0)
+
+    def _body(self, side: int, label: int, t: float, x: float, z: float, yaw: float,
+              usage: tuple[int, ...], damage: float = 0.0, hits: int = 0,
+              defenses: int = 0) -> Body:
+        k = self.kinds[side][label]
+        c, s = math.cos(yaw), math.sin(yaw)
+        return Body(label, t, t + k.duration, x, z, yaw, x + c * k.dx + s * k.dz,
+                    z - s * k.dx + c * k.dz, yaw + k.dyaw, t + k.impact, damage, hits, defenses, usage)
+
+    # -- the Game protocol
+    def for_decision(self, state: State) -> BoutGame:
+        """This game with the horizon of whoever decides at ``state``."""
+        side = self.side(state)
+        self.t0 = state.t
+        self.horizon_end = state.t + self.styles[side].horizon_s
+        self._moves = {}
+        return self
+
+    @staticmethod
+    def side(state: State) -> int:
+        return 0 if state.a.end <= state.b.end else 1  # simultaneity rule: A first
+
+    def to_move(self, state: State) -> int:
+        return MAX if self.side(state) == 0 else MIN
+
+    def is_terminal(self, state: State) -> bool:
+        return state.t >= self.horizon_end - 1e-9
+
+    def value(self, state: State) -> float:
+        return state.score
+
+    def key(self, state: State) -> Hashable:
+        return state
+
+    def play(self, state: State, move: Move) -> State:
+        return move.child
+
+    def moves(self, state: State) -> Sequence[Move]:
+        # Iterative deepening asks again for the same states: generate each state's moves once.
+        cached = self._moves.get(state)
+        if cached is None:
+            side = self.side(state)
+            cand = self._candidates(state, side)
+            cached = [self._move(state, side, cand, i) for i in self._screen(state, side, cand)]
+            self._moves[state] = cached
+        return cached
+
+    def order(self, state: State, moves: Sequence[Move]) -> Sequence[Move]:
+        """Best immediate effect first (the move-ordering hook of ``Searcher``)."""
+        return sorted(moves, key=lambda m: -m.gain)
+
+    def choose(self, state: State, label: str) -> Move:
+        """The move of starting ``label`` at ``state``, whether or not pruning would keep it."""
+        side = self.side(state)
+        cand = self._candidates(state, side)
+        hit = np.flatnonzero(cand.labels == self.index.get(label, -1))
+        if not len(hit):
+            raise ValueError(f"fighter {self.fighters[side]} cannot start {label!r} after "
+                             f"{self.labels[state[side].label]!r} (not in the action graph)")
+        return self._move(state, side, cand, int(hit[0]))
+
+    # -- temporal expansion
+    def _candidates(self, state: State, side: int) -> _Candidates:
+        """Every action ``side`` may start when its current one ends, evaluated together.
+
+        Vectorised over the candidate labels (numpy): scoring each of ~22 labels one by one in
+        Python cost ~20 us apiece and dominated the search. Angles are compared through their
+        cosines (a dot product over the distance) to save the arctangents.
+        """
+        me, o = state[side], state[1 - side]
+        k = self._table[side][me.label]
+        st, r = self.styles[side], self.rules
+        t = me.end
+        ox, oz, _ = position(o, t)
+        # Re-face the opponent by up to max_turn (the clip is turned as it is stitched, #8).
+        turn = _wrap(math.atan2(ox - me.x1, oz - me.z1) - me.yaw1)
+        yaw = me.yaw1 + max(-r.max_turn_rad, min(r.max_turn_rad, turn))
+        c, s = math.cos(yaw), math.sin(yaw)
+        begin = t + k.bridge  # the action proper starts after the bridging frames
+        end = begin + k.duration
+        total = end - t
+        ex, ez = me.x1 + c * k.dx + s * k.dz, me.z1 - s * k.dx + c * k.dz
+        eyaw = yaw + k.dyaw
+        oex, oez = _at(o, end)
+        rx, rz = oex - ex, oez - ez
+        d = np.sqrt(rx * rx + rz * rz)
+        cos_err = (rx * np.sin(eyaw) + rz * np.cos(eyaw)) / np.maximum(d, 1e-9)
+        loc = np.exp(-(((d - st.range_m) / r.range_sd_m) ** 2)) + r.face_weight * cos_err
+        loc -= r.overlap_penalty * np.maximum(r.min_separation_m - d, 0.0) / r.min_separation_m
+        usage = np.array(me.usage)[k.labels]
+        gain = st.wc * -(r.duration_cost * total + r.usage_cost * usage) + st.wl * loc * total
+        # F_fight prospect: what each strike would do if the opponent carried on as it is
+        # (computed for every candidate, zero through the damage of non-strikes).
+        prospect = _ZERO
+        impact = begin + k.impact
+        if k.any_attack:
+            f = (impact - t) / total
+            vx, vz = _at(o, impact)
+            geom = self._geom(k.reach, me.x1 + (ex - me.x1) * f, me.z1 + (ez - me.z1) * f,
+                              yaw + k.dyaw * f, vx, vz)
+            stop = k.answer[:, o.label] * ((o.start <= impact) & (impact < o.end)
+                                          & (o.start - t <= k.latest[:, o.label]))
+            prospect = st.wf * geom * (1.0 - stop) * k.damage
+        return _Candidates(k.labels, t, yaw, begin, end, ex, ez, eyaw, d, cos_err, gain,
+                           prospect, impact)
+
+    def _geom(self, reach: Any, ax: Any, az: Any, ayaw: Any, vx: Any, vz: Any) -> np.ndarray:
+        """Chance a strike is in reach and aimed at the victim (1 inside reach, then falling
+        to 0 over reach_soft_m; times the cosine of the attacker's facing error)."""
+        rx, rz = vx - ax, vz - az
+        dd = np.sqrt(rx * rx + rz * rz)
+        inside = np.minimum(np.maximum(1.0 - (dd - reach) / self.rules.reach_soft_m, 0.0), 1.0)
+        aim = (rx * np.sin(ayaw) + rz * np.cos(ayaw)) / np.maximum(dd, 1e-9)
+        return inside * np.maximum(aim, 0.0)
+
+    def _screen(self, state: State, side: int, cand: _Candidates) -> list[int]:
+        """Indices of the candidates that survive pruning and the beam, in label order."""
+        r = self.rules
+        me, o = state[side], state[1 - side]
+        keep = cand.cos_err >= self._cos_back  # turning the back
+        mid = (cand.t + cand.end) / 2
+        omx, omz = _at(o, mid)
+        mx, mz = omx - (me.x1 + cand.ex) / 2, omz - (me.z1 + cand.ez) / 2
+        keep &= (cand.d >= r.min_separation_m) & (  # interpenetration, at the end or midway
+            mx * mx + mz * mz >= r.min_separation_m ** 2)
+        if cand.t < o.impact < INF:
+            # Ignoring an incoming strike: drop moves under which it lands if one avoids it.
+            okind = self.kinds[1 - side][o.label]
+            ax, az, ayaw = position(o, o.impact)
+            f = np.minimum((o.impact - cand.t) / (cand.end - cand.t), 1.0)
+            geom = self._geom(okind.reach, ax, az, ayaw, me.x1 + (cand.ex - me.x1) * f,
+                              me.z1 + (cand.ez - me.z1) * f)
+            k = self._table[side][me.label]
+            stop = k.answered[o.label] * ((o.impact < cand.end)
+                                          & (cand.t - o.start <= k.answer_latest[o.label]))
+            lands = geom * (1.0 - stop) >= r.land_threshold
+            if (keep & ~lands).any():
+                keep &= ~lands
+        if not keep.any():
+            keep[:] = True  # a fighter always has a move
+        idx = np.flatnonzero(keep)
+        width = self.beam_width(cand.t)
+        if len(idx) > width:
+            score = (cand.gain + cand.prospect)[idx]
+            idx = np.sort(idx[np.lexsort((idx, -score))[:width]])
+        return idx.tolist()
+
+    def beam_width(self, t: float) -> int:
+        """Moves kept at a decision ``t - t0`` seconds after the searched one (``beam``
+        gives the width for each second; the last one holds after)."""
+        beam = self.rules.beam
+        return beam[min(int(max(t - self.t0, 0.0)), len(beam) - 1)]
+
+    def _move(self, state: State, side: int, cand: _Candidates, i: int) -> Move:
+        me = state[side]
+        label = int(cand.labels[i])
+        kind = self.kinds[side][label]
+        usage = list(me.usage)
+        usage[label] += 1
+        body = Body(label, me.end, float(cand.end[i]), me.x1, me.z1, cand.yaw,
+                    float(cand.ex[i]), float(cand.ez[i]), float(cand.eyaw[i]),
+                    float(cand.impact[i]) if kind.impact < INF else INF, me.damage, me.hits, me.defenses,
+                    tuple(usage))
+        bodies = [state.a, state.b]
+        bodies[side] = body
+        sign = 1.0 if side == 0 else -1.0
+        gain = float(cand.gain[i])
+        child = self._advance(State(bodies[0], bodies[1], state.score + sign * gain))
+        return Move(kind.label, child, sign * (child.score - state.score)
+                    + float(cand.prospect[i]), body)
+
+    def _chance(self, attacker: Body, victim: Body, kind: Kind, t: float) -> tuple[float, float]:
+        """(chance the strike lands, geometric chance) against ``victim`` as it is at ``t``."""
+        ax, az, ayaw = position(attacker, t)
+        vx, vz, _ = position(victim, t)
+        d = math.hypot(vx - ax, vz - az)
+        geom = 1.0 if d <= kind.reach else max(0.0, 1.0 - (d - kind.reach) / self.rules.reach_soft_m)
+        if geom > 0.0:
+            geom *= max(0.0, math.cos(facing_error(ax, az, ayaw, vx, vz)))
+        stop = 0.0
+        if victim.start <= t < victim.end:
+            pair = (attacker.label, victim.label)
+            s = self.answers.get(pair, 0.0)
+            if s and victim.start - attacker.start <= self.latest.get(pair, INF) + 1e-9:
+                stop = s
+        return geom * (1.0 - stop), geom
+
+    def _advance(self, state: State) -> State:
+        """Resolve every strike that lands before the next decision, in time order."""
+        while True:
+            a, b = state.a, state.b
+            t_dec = min(a.end, b.end)
+            ti = min(a.impact, b.impact)
+            if ti > t_dec or ti == INF:
+                return state
+            side = 0 if a.impact <= b.impact else 1
+            state = self._resolve(state, side, ti)
+
+    def _resolve(self, state: State, side: int, ti: float) -> State:
+        attacker, victim = state[side], state[1 - side]
+        kind = self.kinds[side][attacker.label]
+        p, geom = self._chance(attacker, victim, kind, ti)
+        dmg = kind.damage
+        gain_att = self.styles[side].wf * p * dmg
+        gain_def = self.styles[1 - side].wf * (geom - p) * dmg  # avoided by the defense
+        landed = p > 0.0 and self.outcome(p)
+        attacker = attacker._replace(impact=INF, hits=attacker.hits + landed)
+        if landed:  # cut the victim's action: a forced reaction, its own strike cancelled
+            vx, vz, vyaw = position(victim, ti)
+            victim = self._body(1 - side, self.reaction[1 - side][attacker.label], ti, vx, vz,
+                                vyaw, victim.usage, victim.damage + p * dmg, victim.hits,
+                                victim.defenses)
+            victim = victim._replace(impact=INF)
+        else:
+            victim = victim._replace(damage=victim.damage + p * dmg,
+                                     defenses=victim.defenses + (geom > p))
+        sign = 1.0 if side == 0 else -1.0
+        score = state.score + sign * (gain_att - gain_def)
+        return State(attacker, victim, score) if side == 0 else State(victim, attacker, score)
+
+
+def decision_side(state: State) -> str:
+    return SIDES[BoutGame.side(state)]

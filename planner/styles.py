@@ -1,0 +1,133 @@
+"""Fighting styles and the planner's rules, read from params.yaml's ``planner`` section.
+
+A style is what a fighter wants (preferred range and the weights of the objective
+``S = wl*F_loc + wf*F_fight + wc*F_control``) and how far ahead it looks (``horizon_s``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+
+class StyleError(ValueError):
+    """A style or planner rule params.yaml does not define properly; the message names it."""
+
+
+@dataclass(frozen=True)
+class Style:
+    name: str
+    horizon_s: float
+    range_m: float  # preferred pelvis-to-pelvis distance
+    wl: float
+    wf: float
+    wc: float
+
+
+@dataclass(frozen=True)
+class Rules:
+    """The planner's model of a bout: geometry, damage and pruning thresholds."""
+
+    min_separation_m: float
+    max_turn_rad: float
+    back_turn_rad: float
+    land_threshold: float
+    reach_m: dict[str, float]
+    reach_soft_m: float
+    range_sd_m: float
+    face_weight: float
+    overlap_penalty: float
+    duration_cost: float
+    usage_cost: float
+    damage: dict[str, float]
+    default_damage: float
+    reactions: dict[str, str]
+    default_reaction: str
+    beam: tuple[int, ...]  # moves kept per decision, for each second after the searched one
+    budget_s: float
+    budget_nodes: int
+
+
+_STYLE_FIELDS = ("horizon_s", "range_m", "wl", "wf", "wc")
+
+
+def _number(where: str, value: Any, *, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise StyleError(f"params.yaml: {where} must be a number, got {value!r}")
+    if positive and value <= 0:
+        raise StyleError(f"params.yaml: {where} must be > 0, got {value!r}")
+    return float(value)
+
+
+def _widths(value: Any) -> tuple[int, ...]:
+    if isinstance(value, int) and not isinstance(value, bool):
+        value = [value]
+    if (not isinstance(value, list) or not value
+            or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in value)):
+        raise StyleError(f"params.yaml: planner.beam must be a list of widths >= 1 (one per "
+                         f"second of the horizon), got {value!r}")
+    return tuple(value)
+
+
+def load_styles(cfg: Mapping[str, Any]) -> dict[str, Style]:
+    """Every style of ``planner.styles``, checked field by field."""
+    styles = cfg.get("styles")
+    if not isinstance(styles, Mapping) or not styles:
+        raise StyleError("params.yaml: planner.styles must map style names to their fields")
+    out = {}
+    for name, fields in styles.items():
+        if not isinstance(fields, Mapping):
+            raise StyleError(f"params.yaml: planner.styles.{name} must be a mapping")
+        missing = [f for f in _STYLE_FIELDS if f not in fields]
+        if missing:
+            raise StyleError(f"params.yaml: planner.styles.{name} lacks {', '.join(missing)}")
+        vals = {f: _number(f"planner.styles.{name}.{f}", fields[f],
+                           positive=f in ("horizon_s", "range_m")) for f in _STYLE_FIELDS}
+        out[str(name)] = Style(name=str(name), **vals)
+    return out
+
+
+def style(cfg: Mapping[str, Any], name: str) -> Style:
+    styles = load_styles(cfg)
+    if name not in styles:
+        raise StyleError(f"unknown style {name!r}; params.yaml planner.styles has "
+                         f"{', '.join(sorted(styles))}")
+    return styles[name]
+
+
+def load_rules(cfg: Mapping[str, Any]) -> Rules:
+    def num(key: str, positive: bool = False) -> float:
+        if key not in cfg:
+            raise StyleError(f"params.yaml: planner.{key} is missing")
+        return _number(f"planner.{key}", cfg[key], positive=positive)
+
+    def table(key: str) -> dict[str, Any]:
+        value = cfg.get(key)
+        if not isinstance(value, Mapping):
+            raise StyleError(f"params.yaml: planner.{key} must be a mapping")
+        return dict(value)
+
+    budget = table("budget")
+    return Rules(
+        min_separation_m=num("min_separation_m", True),
+        max_turn_rad=math.radians(num("max_turn_deg")),
+        back_turn_rad=math.radians(num("back_turn_deg", True)),
+        land_threshold=num("land_threshold", True),
+        reach_m={str(k): _number(f"planner.reach_m.{k}", v, positive=True)
+                 for k, v in table("reach_m").items()},
+        reach_soft_m=num("reach_soft_m", True),
+        range_sd_m=num("range_sd_m", True),
+        face_weight=num("face_weight"),
+        overlap_penalty=num("overlap_penalty"),
+        duration_cost=num("duration_cost"),
+        usage_cost=num("usage_cost"),
+        damage={str(k): _number(f"planner.damage.{k}", v) for k, v in table("damage").items()},
+        default_damage=num("default_damage"),
+        reactions={str(k): str(v) for k, v in table("reactions").items()},
+        default_reaction=str(cfg.get("default_reaction", "head_hit")),
+        beam=_widths(cfg.get("beam")),
+        budget_s=_number("planner.budget.seconds", budget.get("seconds", 0)) or math.inf,
+        budget_nodes=int(_number("planner.budget.nodes", budget.get("nodes"), positive=True)),
+    )

@@ -1,0 +1,193 @@
+"""The bout game: temporal expansion, forced reactions, the objective, pruning and styles."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from planner.game import BoutGame, State, position
+from planner.library import build_library
+from planner.search import MAX, MIN, Searcher, minimax
+from planner.styles import StyleError, load_rules, load_styles, style
+
+PARAMS = yaml.safe_load((Path(__file__).resolve().parents[1] / "params.yaml").read_text())
+CFG = PARAMS["planner"]
+RULES = load_rules(CFG)
+
+# label: (category, duration s, dz m, impact s, limb)
+TOY = {
+    "guard": ("idle", 0.5, 0.0, None, None),
+    "jab": ("attack", 0.4, 0.0, 0.2, "l_hand"),
+    "parry": ("defense", 0.3, 0.0, None, None),
+    "step_forward": ("transition", 0.4, 0.25, None, None),
+    "step_backward": ("transition", 0.4, -0.25, None, None),
+    "head_hit": ("reaction", 0.5, -0.1, None, None),
+}
+
+
+def toy_library(success: float = 0.9, latest: float = 0.15):
+    rows = []
+    for fighter in "AB":
+        for label, (cat, dur, dz, imp, limb) in TOY.items():
+            rows.append(dict(fighter=fighter, label=label, category=cat, duration_s=dur,
+                             dx=0.0, dz=dz, dyaw=0.0, start_t=10.0,
+                             impact_t=None if imp is None else 10.0 + imp, limb=limb,
+                             start_frame=600, end_frame=600 + round(dur * 60)))
+    table = pd.DataFrame([
+        dict(attack_label="jab", defense_label="parry", success_rate=success,
+             delay_p90_s=latest),
+        dict(attack_label="jab", defense_label="none", success_rate=0.0, delay_p90_s=None)])
+    return build_library(pd.DataFrame(rows), table)
+
+
+def toy_game(a="short", b="short", **rules):
+    return BoutGame(toy_library(), (style(CFG, a), style(CFG, b)),
+                    dataclasses.replace(RULES, **rules))
+
+
+def labels(game, moves):
+    return [m.label for m in moves]
+
+
+def test_decision_appears_when_an_action_ends_and_the_other_keeps_running():
+    game = toy_game()
+    s0 = game.start(distance=1.5)
+    # Simultaneity rule: both guards end together, A decides first, then B at the same time.
+    assert game.to_move(s0) == MAX and s0.t == pytest.approx(0.5)
+    s1 = game.for_decision(s0).choose(s0, "step_forward").child
+    assert game.to_move(s1) == MIN and s1.t == pytest.approx(0.5)
+    s2 = game.choose(s1, "guard").child  # B: 0.5 .. 1.0; A: step 0.5 .. 0.9
+    assert game.to_move(s2) == MAX and s2.t == pytest.approx(0.9)
+    s3 = game.choose(s2, "guard").child  # A: 0.9 .. 1.4, B's guard still running
+    assert s3.b == s2.b and game.to_move(s3) == MIN and s3.t == pytest.approx(1.0)
+    # A stepped 0.25 m towards B along +z.
+    assert position(s3.a, 0.9)[1] == pytest.approx(0.25)
+
+
+def test_strike_that_lands_cuts_the_victim_with_a_forced_reaction():
+    game = toy_game()
+    s0 = game.start(distance=0.6)  # inside the jab's reach
+    s1 = game.for_decision(s0).choose(s0, "jab").child  # impact at 0.7
+    s2 = game.choose(s1, "guard").child  # B does nothing about it
+    b = s2.b
+    assert game.labels[b.label] == "head_hit" and b.start == pytest.approx(0.7)
+    assert b.damage == pytest.approx(RULES.damage["jab"]) and s2.a.hits == 1
+    assert s2.score > s1.score  # A's F_fight
+    # Parried in time (started 0.0 s after the jab, latest 0.15): it does not land.
+    s2p = game.choose(s1, "parry").child
+    assert game.labels[s2p.b.label] == "parry" and s2p.a.hits == 0 and s2p.b.defenses == 1
+    assert s2p.b.damage == pytest.approx(0.1 * RULES.damage["jab"])  # 10% still gets through
+
+
+@pytest.mark.parametrize(("latest", "parried"), [(0.15, True), (0.05, False)])
+def test_a_defense_later_than_any_that_worked_does_not_count(latest, parried):
+    game = BoutGame(toy_library(latest=latest), (style(CFG, "short"),) * 2, RULES)
+    s0 = game.start(distance=0.6)
+    s0 = s0._replace(b=s0.b._replace(end=0.6))  # B is busy until 0.6
+    s1 = game.for_decision(s0).choose(s0, "jab").child  # A: jab at 0.5, impact at 0.7
+    s2 = game.choose(s1, "parry").child  # B parries 0.1 s after the jab started
+    assert (game.labels[s2.b.label] == "parry") is parried
+    assert s2.a.hits == (0 if parried else 1)
+
+
+def test_moves_prune_interpenetration_back_turning_and_ignoring_a_strike():
+    game = toy_game(beam=(9,))
+    s0 = game.for_decision(game.start(distance=0.62)).start(distance=0.62)
+    # Stepping 0.25 m forward from 0.62 m would leave the bodies 0.37 m apart.
+    assert labels(game, game.moves(s0)) == ["guard", "jab", "parry", "step_backward"]
+    # A's jab is coming (in reach): B may parry it or step out of reach, nothing else.
+    s1 = game.choose(s0, "jab").child
+    assert labels(game, game.moves(s1)) == ["parry", "step_backward"]
+    # With its back to A and no re-facing allowed, every move of B's ends with its back
+    # turned: then none is pruned (a fighter always has a move).
+    g2 = toy_game(beam=(9,), max_turn_rad=0.0)
+    far = g2.start(distance=1.6)
+    turned = far._replace(b=far.b._replace(yaw0=0.0, yaw1=0.0))
+    s2 = g2.for_decision(turned).choose(turned, "guard").child
+    assert len(g2.moves(s2)) == len(g2._table[1][s2.b.label].labels) == 5
+    # Facing A again (re-facing allowed), B keeps them all but the step into A.
+    s3 = game.for_decision(far).choose(far, "guard").child
+    assert len(game.moves(s3)) == 5
+
+
+def test_re_facing_turns_each_action_towards_the_opponent_within_a_limit():
+    game = toy_game()
+    s0 = game.start(distance=1.2)
+    off = s0._replace(a=s0.a._replace(yaw0=math.radians(60), yaw1=math.radians(60)))
+    s1 = game.for_decision(off).choose(off, "guard").child
+    assert s1.a.yaw0 == pytest.approx(math.radians(60 - 40))  # max_turn_deg 40
+
+
+def test_beam_keeps_the_best_immediate_moves_and_narrows_with_time():
+    game = toy_game(beam=(2, 1))
+    s0 = game.start(distance=1.5)
+    game.for_decision(s0)
+    ms = game.moves(s0)
+    assert len(ms) == 2 and labels(game, ms) == sorted(labels(game, ms))
+    late = s0._replace(a=s0.a._replace(end=1.6), b=s0.b._replace(end=1.7))
+    assert game.beam_width(late.t) == 1
+    assert len(game.moves(late)) == 1
+
+
+def test_styles_prefer_their_range():
+    lib = toy_library()
+    close = BoutGame(lib, (style(CFG, "infighter"), style(CFG, "short")), RULES)
+    far = BoutGame(lib, (style(CFG, "outboxer"), style(CFG, "short")), RULES)
+    s0 = close.start(distance=1.0)
+    for g, want in ((close, "step_forward"), (far, "step_backward")):
+        g.for_decision(s0)
+        gains = {m.label: m.gain for m in g.moves(s0) if m.label.startswith("step")}
+        assert max(gains, key=gains.get) == want
+
+
+def test_horizon_ends_the_search_and_values_add_up_the_route():
+    game = toy_game()
+    s0 = game.start(distance=1.5)
+    game.for_decision(s0)
+    assert game.horizon_end == pytest.approx(0.5 + 1.0)
+    result = Searcher(game, order=game.order).search(s0, 64)
+    assert result.stats.complete and result.value == minimax(game, s0, 64).value
+    # Following the best line by hand gives a leaf whose score is the value.
+    s = s0
+    while not game.is_terminal(s):
+        pick = minimax(game, s, 64)
+        s = game.play(s, pick.move)
+    assert s.score == pytest.approx(result.value)
+
+
+def test_real_state_equality_of_minimax_and_alphabeta_on_toy_trees():
+    game = toy_game("infighter", "outboxer", beam=(3, 2))
+    s0 = game.start(distance=0.9)
+    game.for_decision(s0)
+    want = minimax(game, s0, 64)
+    for order, table in ((None, False), (game.order, False), (game.order, True)):
+        got = Searcher(game, order=order, use_table=table).search(s0, 64)
+        assert (got.value, got.move.label) == (want.value, want.move.label)
+        assert got.stats.nodes < want.stats.nodes
+
+
+def test_style_and_rule_errors_name_the_field():
+    with pytest.raises(StyleError, match="planner.styles.x lacks wf"):
+        load_styles({"styles": {"x": {"horizon_s": 1, "range_m": 1, "wl": 1, "wc": 1}}})
+    with pytest.raises(StyleError, match=r"planner.styles.x.horizon_s must be > 0"):
+        load_styles({"styles": {"x": {"horizon_s": 0, "range_m": 1, "wl": 1, "wf": 1,
+                                      "wc": 1}}})
+    with pytest.raises(StyleError, match="unknown style 'brawler'.*infighter"):
+        style(CFG, "brawler")
+    with pytest.raises(StyleError, match="planner.beam must be a list of widths"):
+        load_rules({**CFG, "beam": [3, 0]})
+    with pytest.raises(StyleError, match="planner.reach_m.l_hand must be a number"):
+        load_rules({**CFG, "reach_m": {"l_hand": "far"}})
+
+
+def test_states_are_immutable_and_hashable():
+    game = toy_game()
+    s0 = game.start()
+    assert isinstance(s0, State) and hash(s0) == hash(game.start())
+    with pytest.raises(AttributeError):
+        s0.a.x0 = 1.0  # type: ignore[misc]
