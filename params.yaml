@@ -205,12 +205,15 @@ planner:
   default_damage: 1.0      # attacks the table above does not list (annotators' new labels)
   reactions: {body_shot: body_hit, front_kick: body_hit, roundhouse_kick: stagger}
   default_reaction: head_hit
-  beam: [4, 3, 2]          # moves kept per decision after pruning (best immediate effect), per second ahead
   # Per decision (iterative deepening). Nodes keep bouts the same on any machine; a time
   # limit (seconds, > 0) makes them depend on the machine's speed, so it is off (0) by default.
   budget: {nodes: 20000, seconds: 0}
+  # A style: horizon (s), preferred range (m, pelvis to pelvis), the objective's weights, and
+  # beam: the moves kept at each decision ahead after pruning (best immediate effect first;
+  # the last width holds after). Short horizons search wide, long ones narrow, in about the
+  # same time per decision.
   styles:
-    short: {horizon_s: 1.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0}
-    long: {horizon_s: 3.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0}
-    outboxer: {horizon_s: 2.0, range_m: 1.25, wl: 1.5, wf: 0.7, wc: 1.0}
-    infighter: {horizon_s: 2.0, range_m: 0.7, wl: 0.8, wf: 1.5, wc: 0.6}
+    short: {horizon_s: 1.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0, beam: [12, 12, 12, 1]}
+    long: {horizon_s: 3.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0, beam: [4, 3, 2]}
+    outboxer: {horizon_s: 2.0, range_m: 1.25, wl: 1.5, wf: 0.7, wc: 1.0, beam: [6, 4, 2]}
+    infighter: {horizon_s: 2.0, range_m: 0.7, wl: 0.8, wf: 1.5, wc: 0.6, beam: [6, 4, 2]}

@@ -21,6 +21,7 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.fixtures import SHARED_REAL, long_boxing_file
+from bench.planner import bench_planner
 from pipeline.bvh import BVHWarning, read_bvh
 
 RESULTS = Path(__file__).resolve().parent / "results.json"
@@ -256,11 +257,13 @@ def main() -> None:
         results["pipeline"] = bench_pipeline()
     with console.status("annotation app: Annotate view and a save"):
         results["app"] = bench_app(5)
+    with console.status("planner: decisions at 3 s, alpha-beta against minimax at 1 s and 2 s"):
+        results["planner"] = bench_planner(5, Path(__file__).resolve().parents[1] / "data" / "curated")
     RESULTS.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
     table = Table(title="Ringside bench (medians)")
     table.add_column("figure")
     table.add_column("value", justify="right")
-    for group in ("bvh", "synth", "actions", "pipeline", "app"):
+    for group in ("bvh", "synth", "actions", "pipeline", "app", "planner"):
         for key, value in results[group].items():
             table.add_row(f"{group}.{key}", str(value))
     console.print(table)

@@ -23,8 +23,9 @@ F_control charges each action its duration and how often the label was used. Lea
 
 Pruning (moves whose immediate effect is poor never enter the tree): ending an action with the
 back to the opponent, bodies closer than ``min_separation_m``, and ignoring an incoming strike
-(any move under which it would land, when another move avoids it); then the ``beam`` moves of
-best immediate effect are kept. If every move is pruned, the unpruned ones are kept (a fighter
+(any move under which it would land, when another move avoids it); then the deciding style's
+``beam`` keeps the moves of best immediate effect, fewer at each decision further ahead.
+If every move is pruned, the unpruned ones are kept (a fighter
 always has a move).
 """
 
@@ -76,11 +77,34 @@ class State(NamedTuple):
         return min(self.a.end, self.b.end)
 
 
-class Move(NamedTuple):
-    label: str
-    child: State  # the state at the next decision
-    gain: float  # immediate effect from the mover's point of view (for ordering and beam)
-    body: Body  # the mover as it starts the action (before any strike resolves)
+class Move:
+    """Starting one action at a decision. The state it leads to is built only when the search
+    asks for it (``child``): alpha-beta never looks at most of the moves it is offered."""
+
+    __slots__ = ("label", "gain", "_make", "_child")
+
+    def __init__(self, label: str, gain: float, make: Callable[[], tuple[State, Body]]) -> None:
+        self.label = label
+        self.gain = gain  # immediate effect from the mover's point of view (ordering, beam)
+        self._make = make
+        self._child: tuple[State, Body] | None = None
+
+    @property
+    def child(self) -> State:
+        """The state at the next decision."""
+        if self._child is None:
+            self._child = self._make()
+        return self._child[0]
+
+    @property
+    def body(self) -> Body:
+        """The mover as it starts the action (before any strike resolves)."""
+        if self._child is None:
+            self._child = self._make()
+        return self._child[1]
+
+    def __repr__(self) -> str:
+        return f"Move({self.label!r}, gain={self.gain:.3f})"
 
 
 @dataclass(frozen=True)
@@ -222,6 +246,8 @@ class BoutGame:
         self._cos_back = math.cos(rules.back_turn_rad)
         self._moves: dict[State, list[Move]] = {}
         self.t0 = 0.0
+        self.ply0 = 0  # decisions taken before the searched one (sum of usage counts)
+        self.beam = styles[0].beam
         self.horizon_end = INF
         self.outcome: Outcome = lambda p: p >= rules.land_threshold
 
@@ -275,6 +301,8 @@ class BoutGame:
         """This game with the horizon of whoever decides at ``state``."""
         side = self.side(state)
         self.t0 = state.t
+        self.ply0 = sum(state.a.usage) + sum(state.b.usage)
+        self.beam = self.styles[side].beam
         self.horizon_end = state.t + self.styles[side].horizon_s
         self._moves = {}
         return self
@@ -402,35 +430,38 @@ class BoutGame:
         if not keep.any():
             keep[:] = True  # a fighter always has a move
         idx = np.flatnonzero(keep)
-        width = self.beam_width(cand.t)
+        width = self.beam_width(sum(state.a.usage) + sum(state.b.usage))
         if len(idx) > width:
             score = (cand.gain + cand.prospect)[idx]
             idx = np.sort(idx[np.lexsort((idx, -score))[:width]])
         return idx.tolist()
 
-    def beam_width(self, t: float) -> int:
-        """Moves kept at a decision ``t - t0`` seconds after the searched one (``beam``
-        gives the width for each second; the last one holds after)."""
-        beam = self.rules.beam
-        return beam[min(int(max(t - self.t0, 0.0)), len(beam) - 1)]
+    def beam_width(self, ply: int) -> int:
+        """Moves kept at the decision ``ply - ply0`` decisions after the searched one
+        (the deciding style's ``beam`` lists the widths ply by ply; the last one holds after).
+        Every decision adds one to a usage count and forced reactions add none, so the ply is
+        the state's own."""
+        beam = self.beam
+        return beam[min(max(ply - self.ply0, 0), len(beam) - 1)]
 
     def _move(self, state: State, side: int, cand: _Candidates, i: int) -> Move:
+        label = int(cand.labels[i])
+        return Move(self.labels[label], float(cand.gain[i] + cand.prospect[i]),
+                    lambda: self._child(state, side, cand, i))
+
+    def _child(self, state: State, side: int, cand: _Candidates, i: int) -> tuple[State, Body]:
         me = state[side]
         label = int(cand.labels[i])
-        kind = self.kinds[side][label]
         usage = list(me.usage)
         usage[label] += 1
+        impact = float(cand.impact[i]) if self.kinds[side][label].impact < INF else INF
         body = Body(label, me.end, float(cand.end[i]), me.x1, me.z1, cand.yaw,
-                    float(cand.ex[i]), float(cand.ez[i]), float(cand.eyaw[i]),
-                    float(cand.impact[i]) if kind.impact < INF else INF, me.damage, me.hits, me.defenses,
-                    tuple(usage))
+                    float(cand.ex[i]), float(cand.ez[i]), float(cand.eyaw[i]), impact,
+                    me.damage, me.hits, me.defenses, tuple(usage))
         bodies = [state.a, state.b]
         bodies[side] = body
-        sign = 1.0 if side == 0 else -1.0
-        gain = float(cand.gain[i])
-        child = self._advance(State(bodies[0], bodies[1], state.score + sign * gain))
-        return Move(kind.label, child, sign * (child.score - state.score)
-                    + float(cand.prospect[i]), body)
+        score = state.score + (1.0 if side == 0 else -1.0) * float(cand.gain[i])
+        return self._advance(State(bodies[0], bodies[1], score)), body
 
     def _chance(self, attacker: Body, victim: Body, kind: Kind, t: float) -> tuple[float, float]:
         """(chance the strike lands, geometric chance) against ``victim`` as it is at ``t``."""

@@ -1,7 +1,10 @@
 """Fighting styles and the planner's rules, read from params.yaml's ``planner`` section.
 
 A style is what a fighter wants (preferred range and the weights of the objective
-``S = wl*F_loc + wf*F_fight + wc*F_control``) and how far ahead it looks (``horizon_s``).
+``S = wl*F_loc + wf*F_fight + wc*F_control``), how far ahead it looks (``horizon_s``) and how
+wide (``beam``: the moves kept at each decision ahead, ply by ply, best immediate effect first;
+the last width holds after). A short horizon can afford a wide search, a long one a narrow one
+in the same time per decision.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ class Style:
     wl: float
     wf: float
     wc: float
+    beam: tuple[int, ...] = (4, 3, 2)
 
 
 @dataclass(frozen=True)
@@ -45,12 +49,11 @@ class Rules:
     default_damage: float
     reactions: dict[str, str]
     default_reaction: str
-    beam: tuple[int, ...]  # moves kept per decision, for each second after the searched one
     budget_s: float
     budget_nodes: int
 
 
-_STYLE_FIELDS = ("horizon_s", "range_m", "wl", "wf", "wc")
+_STYLE_FIELDS = ("horizon_s", "range_m", "wl", "wf", "wc")  # and beam
 
 
 def _number(where: str, value: Any, *, positive: bool = False) -> float:
@@ -61,13 +64,13 @@ def _number(where: str, value: Any, *, positive: bool = False) -> float:
     return float(value)
 
 
-def _widths(value: Any) -> tuple[int, ...]:
+def _widths(where: str, value: Any) -> tuple[int, ...]:
     if isinstance(value, int) and not isinstance(value, bool):
         value = [value]
     if (not isinstance(value, list) or not value
             or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in value)):
-        raise StyleError(f"params.yaml: planner.beam must be a list of widths >= 1 (one per "
-                         f"second of the horizon), got {value!r}")
+        raise StyleError(f"params.yaml: {where} must be a list of widths >= 1 (one per "
+                         f"decision ahead), got {value!r}")
     return tuple(value)
 
 
@@ -80,12 +83,13 @@ def load_styles(cfg: Mapping[str, Any]) -> dict[str, Style]:
     for name, fields in styles.items():
         if not isinstance(fields, Mapping):
             raise StyleError(f"params.yaml: planner.styles.{name} must be a mapping")
-        missing = [f for f in _STYLE_FIELDS if f not in fields]
+        missing = [f for f in (*_STYLE_FIELDS, "beam") if f not in fields]
         if missing:
             raise StyleError(f"params.yaml: planner.styles.{name} lacks {', '.join(missing)}")
         vals = {f: _number(f"planner.styles.{name}.{f}", fields[f],
                            positive=f in ("horizon_s", "range_m")) for f in _STYLE_FIELDS}
-        out[str(name)] = Style(name=str(name), **vals)
+        out[str(name)] = Style(name=str(name), **vals,
+                               beam=_widths(f"planner.styles.{name}.beam", fields.get("beam")))
     return out
 
 
@@ -127,7 +131,6 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
         default_damage=num("default_damage"),
         reactions={str(k): str(v) for k, v in table("reactions").items()},
         default_reaction=str(cfg.get("default_reaction", "head_hit")),
-        beam=_widths(cfg.get("beam")),
         budget_s=_number("planner.budget.seconds", budget.get("seconds", 0)) or math.inf,
         budget_nodes=int(_number("planner.budget.nodes", budget.get("nodes"), positive=True)),
     )

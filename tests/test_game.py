@@ -45,9 +45,11 @@ def toy_library(success: float = 0.9, latest: float = 0.15):
     return build_library(pd.DataFrame(rows), table)
 
 
-def toy_game(a="short", b="short", **rules):
-    return BoutGame(toy_library(), (style(CFG, a), style(CFG, b)),
-                    dataclasses.replace(RULES, **rules))
+def toy_game(a="short", b="short", beam=None, **rules):
+    styles = [style(CFG, a), style(CFG, b)]
+    if beam is not None:
+        styles = [dataclasses.replace(st, beam=beam) for st in styles]
+    return BoutGame(toy_library(), tuple(styles), dataclasses.replace(RULES, **rules))
 
 
 def labels(game, moves):
@@ -129,9 +131,9 @@ def test_beam_keeps_the_best_immediate_moves_and_narrows_with_time():
     game.for_decision(s0)
     ms = game.moves(s0)
     assert len(ms) == 2 and labels(game, ms) == sorted(labels(game, ms))
-    late = s0._replace(a=s0.a._replace(end=1.6), b=s0.b._replace(end=1.7))
-    assert game.beam_width(late.t) == 1
-    assert len(game.moves(late)) == 1
+    s1 = ms[0].child  # one decision later: B's, with the second width
+    assert game.beam_width(sum(s1.a.usage) + sum(s1.b.usage)) == 1
+    assert len(game.moves(s1)) == 1
 
 
 def test_styles_prefer_their_range():
@@ -172,15 +174,16 @@ def test_real_state_equality_of_minimax_and_alphabeta_on_toy_trees():
 
 
 def test_style_and_rule_errors_name_the_field():
+    good = {"horizon_s": 1, "range_m": 1, "wl": 1, "wf": 1, "wc": 1, "beam": [3, 2]}
+    assert load_styles({"styles": {"x": good}})["x"].beam == (3, 2)
     with pytest.raises(StyleError, match="planner.styles.x lacks wf"):
-        load_styles({"styles": {"x": {"horizon_s": 1, "range_m": 1, "wl": 1, "wc": 1}}})
+        load_styles({"styles": {"x": {k: v for k, v in good.items() if k != "wf"}}})
     with pytest.raises(StyleError, match=r"planner.styles.x.horizon_s must be > 0"):
-        load_styles({"styles": {"x": {"horizon_s": 0, "range_m": 1, "wl": 1, "wf": 1,
-                                      "wc": 1}}})
+        load_styles({"styles": {"x": {**good, "horizon_s": 0}}})
+    with pytest.raises(StyleError, match="planner.styles.x.beam must be a list of widths"):
+        load_styles({"styles": {"x": {**good, "beam": [3, 0]}}})
     with pytest.raises(StyleError, match="unknown style 'brawler'.*infighter"):
         style(CFG, "brawler")
-    with pytest.raises(StyleError, match="planner.beam must be a list of widths"):
-        load_rules({**CFG, "beam": [3, 0]})
     with pytest.raises(StyleError, match="planner.reach_m.l_hand must be a number"):
         load_rules({**CFG, "reach_m": {"l_hand": "far"}})
 

@@ -1,0 +1,96 @@
+"""Planner figures on the default tables: time per decision, nodes per second, and alpha-beta's
+nodes as a share of plain minimax's (the baseline, searched in the same run on the same states).
+
+The states are those a long-versus-long bout meets (strikes sampled with a fixed seed), so
+the searches are the ones a bout asks for, not a hand-picked start position.
+"""
+
+from __future__ import annotations
+
+import statistics
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from planner.decide import Planner
+from planner.game import BoutGame, State
+from planner.library import ActionLibrary, load_library
+from planner.search import Searcher, minimax
+from planner.styles import Rules, load_rules, style
+
+
+def bout_states(lib: ActionLibrary, cfg: dict[str, Any], a: str, b: str, seconds: float,
+                seed: int = 7) -> list[State]:
+    """The decision states of a ``seconds``-long bout between styles ``a`` and ``b``."""
+    rules = load_rules(cfg)
+    styles = (style(cfg, a), style(cfg, b))
+    world, planner = BoutGame(lib, styles, rules), Planner(lib, styles, rules)
+    rng = np.random.default_rng(seed)
+    world.outcome = lambda p: rng.random() < p
+    state, out = world.start(1.1), []
+    while state.t < seconds:
+        out.append(state)
+        move, _ = planner.decide(state)
+        state = world.for_decision(state).choose(state, move.label).child
+    return out
+
+
+def _shares(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any], states: list[State],
+            name: str) -> dict[str, float]:
+    """Alpha-beta (ordering + table, one search to the horizon) against minimax, both
+    fighters in style ``name``."""
+    st = style(cfg, name)
+    game = BoutGame(lib, (st, st), rules)
+    ab_nodes, mm_nodes, shares = 0, 0, []
+    for s in states:
+        game.for_decision(s)
+        mm = minimax(game, s, 64)
+        ab = Searcher(game, order=game.order).search(s, 64)
+        if (ab.value, ab.move) != (mm.value, mm.move):
+            raise AssertionError(f"alpha-beta and minimax disagree at t={s.t:.3f}")
+        ab_nodes, mm_nodes = ab_nodes + ab.stats.nodes, mm_nodes + mm.stats.nodes
+        shares.append(ab.stats.nodes / mm.stats.nodes)
+    return {"median_share": round(statistics.median(shares), 4),
+            "total_share": round(ab_nodes / mm_nodes, 4),
+            "states": len(states)}
+
+
+def bench_planner(runs: int, curated: Path) -> dict[str, Any]:
+    import yaml
+
+    if not (curated / "action_graph.parquet").exists():
+        return {"note": "run `make run` first: the planner bench needs the default tables"}
+    cfg = yaml.safe_load((curated.parents[1] / "params.yaml").read_text())["planner"]
+    lib = load_library(curated)
+    rules = load_rules(cfg)
+    states = bout_states(lib, cfg, "long", "long", 30.0)
+    planner = Planner(lib, (style(cfg, "long"), style(cfg, "long")), rules)
+    per_run, rates, depths, complete = [], [], [], []
+    for _ in range(runs):
+        times, nodes = [], 0
+        for s in states:
+            _, d = planner.decide(s)
+            times.append(d.seconds)
+            nodes += d.nodes
+            depths.append(d.depth)
+            complete.append(d.complete)
+        per_run.append(statistics.median(times))
+        rates.append(nodes / sum(times))
+    out: dict[str, Any] = {
+        "decision_ms_3s": round(1000 * statistics.median(per_run), 2),
+        "decision_ms_3s_runs": [round(1000 * t, 2) for t in per_run],
+        "decision_goal_ms": 50.0,
+        "nodes_per_s": round(statistics.median(rates)),
+        "depth_median": statistics.median(depths),
+        "complete_share": round(float(np.mean(complete)), 3),
+        "decisions": len(states),
+    }
+    for name, every in (("short", 2), ("infighter", 3)):
+        shares = _shares(lib, rules, cfg, states[::every], name)
+        key = f"{style(cfg, name).horizon_s:.0f}s"
+        out[f"alphabeta_share_{key}"] = shares["median_share"]
+        out[f"alphabeta_total_share_{key}"] = shares["total_share"]
+        out[f"alphabeta_share_{key}_style"] = name
+    out["alphabeta_share_goal_1s"] = 0.25
+    return out
