@@ -187,3 +187,54 @@ stages:
     metrics:
       - data/curated/metrics.json:
           cache: false
+  # One stage per bout listed in params.yaml (bouts.list). summary.json is written beside the
+  # declared files but not declared: it holds wall-clock search seconds, never the same bytes.
+  bouts:
+    foreach: ${bouts.list}
+    do:
+      cmd: >-
+        ringside bout --a ${item.a} --b ${item.b} --seed ${item.seed} --seconds ${bouts.seconds}
+        --tables data/curated --raw ${data.raw} --out data/bouts/${key} --html
+      deps:
+        - data/curated/actions.parquet
+        - data/curated/offense_defense.parquet
+        - data/curated/action_graph.parquet
+        - ${data.raw}
+        - planner/library.py
+        - planner/styles.py
+        - planner/game.py
+        - planner/search.py
+        - planner/decide.py
+        - planner/bout.py
+        - planner/bouts.py
+        - planner/export.py
+        - planner/animation.py
+      params:
+        - planner
+        - graph.blend_frames
+      outs:
+        - data/bouts/${key}/bout.parquet
+        - data/bouts/${key}/A.bvh
+        - data/bouts/${key}/B.bvh
+        - data/bouts/${key}/bout.html
+  experiments:
+    cmd: ringside experiments --tables data/curated --out data/bouts
+    deps:
+      - data/curated/actions.parquet
+      - data/curated/offense_defense.parquet
+      - data/curated/action_graph.parquet
+      - planner/library.py
+      - planner/styles.py
+      - planner/game.py
+      - planner/search.py
+      - planner/decide.py
+      - planner/bout.py
+      - planner/bouts.py
+    params:
+      - planner
+      - experiments
+    outs:
+      - data/bouts/experiments.html
+    metrics:
+      - data/bouts/experiments.json:
+          cache: false

@@ -217,3 +217,22 @@ planner:
     long: {horizon_s: 3.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0, beam: [4, 3, 2]}
     outboxer: {horizon_s: 2.0, range_m: 1.25, wl: 1.5, wf: 0.7, wc: 1.0, beam: [6, 4, 2]}
     infighter: {horizon_s: 2.0, range_m: 0.7, wl: 0.8, wf: 1.5, wc: 0.6, beam: [6, 4, 2]}
+
+# Bouts the `bouts` stage generates (each into data/bouts/<id>/) and the paper's experiments.
+bouts:
+  seconds: 30
+  html: true               # also write the standalone plotly animation bout.html
+  list:
+    long_vs_short: {a: long, b: short, seed: 1}
+    outboxer_vs_infighter: {a: outboxer, b: infighter, seed: 2}
+
+experiments:
+  bouts: 20                # per matchup; sides alternate between bouts
+  seconds: 30
+  seed: 1000
+  matchups:
+    short_vs_short: [short, short]
+    long_vs_short: [long, short]
+    long_vs_long: [long, long]
+    outboxer_vs_infighter: [outboxer, infighter]
+    infighter_vs_infighter: [infighter, infighter]

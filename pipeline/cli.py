@@ -367,6 +367,89 @@ def metrics(
         console.print(f"metrics: {result['note']}")
 
 
+@app.command()
+@one_line_errors
+def bout(
+    a: Annotated[str, typer.Option("--a", help="fighter A's style (params.yaml planner.styles)")],
+    b: Annotated[str, typer.Option("--b", help="fighter B's style")],
+    seconds: Annotated[float, typer.Option(help="length of the bout")] = 30.0,
+    seed: Annotated[int, typer.Option(help="the bout's seed (strike outcomes, start distance)")] = 0,
+    search: Annotated[str, typer.Option(help="alphabeta or minimax")] = "alphabeta",
+    tables: Annotated[Path, typer.Option("--tables", help="curated tables")] = Path("data/curated"),
+    raw: Annotated[Path, typer.Option(help="source take folders (for the BVH clips)")] = Path(
+        "data/raw"),
+    out: Annotated[Path, typer.Option(help="bout folder to write")] = Path("data/bouts/bout"),
+    html: Annotated[bool, typer.Option("--html", help="also write bout.html")] = False,
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Plan one bout and write bout.parquet, A.bvh, B.bvh, summary.json (and bout.html)."""
+    from planner.bouts import BoutSpec, play, write_bout
+
+    doc = load_params(params if params.exists() else None)
+    cfg = section(doc, "planner")
+    blend = int(section(doc, "graph").get("blend_frames", 6))
+    with console.status(f"planning {a} vs {b}, {seconds:g} s"):
+        result = play(BoutSpec(out.name, a, b, seconds, seed), tables, cfg, search)
+    with console.status("stitching the motion"):
+        summary = write_bout(result, out, raw, tables, blend, html)
+    console.print(f"bout {a} vs {b}: hits A {summary['hits']['A']} B {summary['hits']['B']}, "
+                  f"defenses A {summary['defenses']['A']} B {summary['defenses']['B']}, "
+                  f"mean distance {summary['mean_distance_m']:.2f} m, {summary['decisions']} "
+                  f"decisions, {summary['nodes']} nodes in {summary['search_s']:.2f} s -> {out}")
+
+
+@app.command()
+@one_line_errors
+def bouts(
+    tables: Annotated[Path, typer.Option("--tables", help="curated tables")] = Path("data/curated"),
+    raw: Annotated[Path, typer.Option(help="source take folders")] = Path("data/raw"),
+    out: Annotated[Path, typer.Option(help="folder of bout folders")] = Path("data/bouts"),
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """The bouts listed under bouts.list in params.yaml, each into its own folder."""
+    from planner.bouts import bout_specs, run_bouts
+
+    doc = load_params(params if params.exists() else None)
+    bar, advance = _stage_progress("bouts", len(bout_specs(doc)))
+    with bar:
+        report = run_bouts(tables, raw, out, doc, advance)
+    for bout_id, s in report.items():
+        console.print(f"{bout_id}: {s['styles']['A']} vs {s['styles']['B']}, hits "
+                      f"{s['hits']['A']}-{s['hits']['B']}, mean distance {s['mean_distance_m']:.2f} m")
+
+
+@app.command()
+@one_line_errors
+def experiments(
+    tables: Annotated[Path, typer.Option("--tables", help="curated tables")] = Path("data/curated"),
+    out: Annotated[Path, typer.Option(help="where experiments.json and .html go")] = Path(
+        "data/bouts"),
+    bouts_per_matchup: Annotated[int | None, typer.Option(
+        "--bouts", help="default: experiments.bouts")] = None,
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """The paper's experiments: seeded bouts per matchup, the four claims checked."""
+    from planner.bouts import experiments_frame, run_experiments, write_experiments
+
+    doc = load_params(params if params.exists() else None)
+    if bouts_per_matchup is not None:
+        doc = {**doc, "experiments": {**section(doc, "experiments"), "bouts": bouts_per_matchup}}
+    ex = section(doc, "experiments")
+    total = int(ex.get("bouts", 20)) * len(ex.get("matchups") or {})
+    jobs = int(section(doc, "data").get("jobs", 1))
+    bar, advance = _stage_progress("experiments", total)
+    with bar:
+        report = run_experiments(tables, doc, jobs, advance)
+    write_experiments(report, out)
+    frame = experiments_frame(report)
+    console.print(frame[["label", "hits_mean", "defenses_mean", "first_outhits_share",
+                         "mean_distance_m"]].to_string(index=False))
+    for name, c in report["claims"].items():
+        console.print(f"{name}: {'holds' if c['holds'] else 'does not hold'} "
+                      f"({', '.join(f'{k} {v}' for k, v in c.items() if k != 'holds')})")
+    console.print(f"-> {out / 'experiments.json'}, {out / 'experiments.html'}")
+
+
 def main() -> None:  # pragma: no cover - entry point
     app()
 

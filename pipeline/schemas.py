@@ -148,3 +148,21 @@ ACTION_GRAPH_SCHEMA = _schema("action_graph", [
     pa.field("to_segment", pa.int32(), nullable=False),
     pa.field("path_cost", pa.float64(), nullable=False),
 ])
+
+BOUT_SCHEMA = _schema("bout", [
+    pa.field("bout_id", pa.string(), nullable=False),
+    pa.field("fighter", pa.string(), nullable=False),
+    pa.field("step", pa.int32(), nullable=False),
+    pa.field("label", pa.string(), nullable=False),
+    pa.field("category", pa.string(), nullable=False),
+    pa.field("start_t", pa.float64(), nullable=False),
+    pa.field("end_t", pa.float64(), nullable=False),
+    pa.field("interrupted", pa.bool_(), nullable=False),
+    pa.field("hit_landed", pa.bool_(), nullable=True),  # strikes only
+    pa.field("x", pa.float64(), nullable=False),  # metres, at the action's start
+    pa.field("z", pa.float64(), nullable=False),
+    pa.field("yaw", pa.float64(), nullable=False),  # degrees; 0 faces +z
+    pa.field("source_take", pa.string(), nullable=False),
+    pa.field("source_fighter", pa.string(), nullable=False),
+    pa.field("source_segment", pa.int32(), nullable=False),
+])

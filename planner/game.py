@@ -10,7 +10,8 @@ resolved against what the victim is doing then: the chance it lands is the geome
 attacker facing the victim) times one minus the success rate of the victim's defense from the
 offense/defense table (0 when the defense started later than the latest start that ever
 worked). A strike the model expects to land (chance >= ``land_threshold``) cuts the victim's
-action and inserts a forced reaction (no choice). **Simultaneity rule:** when both actions end
+action and inserts a forced reaction (no choice); one landing on a fighter already reacting
+does its damage but does not restart the reaction (no stun-lock). **Simultaneity rule:** when both actions end
 at the same instant, A decides first and B decides next, at the same time, knowing A's choice
 (B's decision is the next node, before any time passes).
 
@@ -499,7 +500,8 @@ class BoutGame:
         gain_def = self.styles[1 - side].wf * (geom - p) * dmg  # avoided by the defense
         landed = p > 0.0 and self.outcome(p)
         attacker = attacker._replace(impact=INF, hits=attacker.hits + landed)
-        if landed:  # cut the victim's action: a forced reaction, its own strike cancelled
+        reacting = self.kinds[1 - side][victim.label].category == "reaction"
+        if landed and not reacting:  # cut the victim: a forced reaction, its strike cancelled
             vx, vz, vyaw = position(victim, ti)
             victim = self._body(1 - side, self.reaction[1 - side][attacker.label], ti, vx, vz,
                                 vyaw, victim.usage, victim.damage + p * dmg, victim.hits,

@@ -1,0 +1,170 @@
+"""Generating a bout: both fighters planned decision by decision, strikes' outcomes drawn.
+
+The planner of each decision searches the game with the model's rule (a strike lands when
+it is likely to); the bout itself (the "world") draws every strike's outcome from its chance
+with the bout's seed, so fighters meet surprises the way sparring partners do. The same seed
+gives the same bout; ``search="minimax"`` gives the identical bout to ``"alphabeta"`` as long
+as alpha-beta's searches complete (the node budget is far above what the styles need;
+``incomplete_decisions`` in the summary says if it ever was not).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from planner.decide import Decision, Planner
+from planner.game import SIDES, Body, BoutGame, State
+from planner.library import ActionLibrary
+from planner.styles import Rules, Style
+
+
+@dataclass
+class Step:
+    """One action of one fighter in the bout (times in seconds, positions in metres)."""
+
+    fighter: str
+    label: str
+    category: str
+    start_t: float
+    end_t: float
+    planned_end_t: float  # where it would have ended uncut (clip time-warping uses it)
+    x: float
+    z: float
+    yaw: float  # radians at the start
+    interrupted: bool = False
+    hit_landed: bool | None = None  # strikes only
+
+
+@dataclass
+class Bout:
+    bout_id: str
+    seed: int
+    styles: tuple[str, str]
+    seconds: float
+    steps: list[Step]
+    decisions: list[Decision]
+    final: State
+    track: np.ndarray  # (T, 7): t, A x z yaw, B x z yaw sampled at 30 Hz
+    summary: dict[str, Any] = field(default_factory=dict)
+
+    def table(self) -> pd.DataFrame:
+        """The bout's steps (the columns of DESIGN.md, source columns added by ``sources``)."""
+        rows = []
+        for fighter in SIDES:
+            mine = [s for s in self.steps if s.fighter == fighter]
+            for k, s in enumerate(mine):
+                rows.append(dict(bout_id=self.bout_id, fighter=fighter, step=k, label=s.label,
+                                 category=s.category, start_t=s.start_t, end_t=s.end_t,
+                                 interrupted=s.interrupted, hit_landed=s.hit_landed, x=s.x,
+                                 z=s.z, yaw=math.degrees(s.yaw)))
+        return pd.DataFrame(rows)
+
+
+class _World(BoutGame):
+    """The bout as it happens: strikes land by chance, and every resolution is logged."""
+
+    def __init__(self, *args: Any, rng: np.random.Generator, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.outcome = lambda p: bool(rng.random() < p)
+        self.events: list[tuple[int, float, bool, bool, Body]] = []
+
+    def _resolve(self, state: State, side: int, ti: float) -> State:
+        after = super()._resolve(state, side, ti)
+        landed = after[side].hits > state[side].hits
+        cut = after[1 - side].start != state[1 - side].start
+        self.events.append((side, ti, landed, cut, after[1 - side]))
+        return after
+
+
+def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
+             seconds: float, seed: int, *, search: str = "alphabeta",
+             bout_id: str = "bout", start_distance: float | None = None) -> Bout:
+    """Plan a ``seconds``-long bout between ``styles`` (A's, B's) with the bout's ``seed``."""
+    if not seconds > 0:
+        raise ValueError(f"a bout needs seconds > 0, got {seconds!r}")
+    rng = np.random.default_rng(seed)
+    world = _World(library, styles, rules, rng=rng)
+    planner = Planner(library, styles, rules, search=search)
+    distance = float(rng.uniform(1.0, 1.4)) if start_distance is None else start_distance
+    state = world.start(distance)
+    steps: dict[int, list[Step]] = {0: [], 1: []}
+    for side in (0, 1):
+        steps[side].append(_step(world, side, state[side]))
+    decisions: list[Decision] = []
+    while state.t < seconds:
+        move, decision = planner.decide(state)
+        decisions.append(decision)
+        side = world.side(state)
+        world.events.clear()
+        moved = world.for_decision(state).choose(state, move.label)
+        steps[side].append(_step(world, side, moved.body))
+        for attacker, ti, landed, cut, victim in world.events:
+            if steps[attacker][-1].category == "attack":
+                steps[attacker][-1].hit_landed = landed
+            if cut:  # the victim's action is cut; its forced reaction starts
+                cut = steps[1 - attacker][-1]
+                cut.end_t, cut.interrupted = ti, True
+                steps[1 - attacker].append(_step(world, 1 - attacker, victim))
+        state = moved.child
+    all_steps = [s for side in (0, 1) for s in steps[side] if s.start_t < seconds]
+    for s in all_steps:
+        s.end_t = min(s.end_t, seconds)
+    track = _track(steps, seconds)
+    bout = Bout(bout_id, seed, (styles[0].name, styles[1].name), seconds, all_steps, decisions,
+                state, track)
+    bout.summary = _summary(bout)
+    return bout
+
+
+def _step(game: BoutGame, side: int, body: Body) -> Step:
+    kind = game.kinds[side][body.label]
+    return Step(SIDES[side], kind.label, kind.category, body.start, body.end, body.end,
+                body.x0, body.z0, body.yaw0)
+
+
+def _track(steps: dict[int, list[Step]], seconds: float, hz: float = 30.0) -> np.ndarray:
+    """Both fighters' planned ground positions and headings at ``hz``."""
+    t = np.arange(0.0, seconds, 1.0 / hz)
+    cols = [t]
+    for side in (0, 1):
+        mine = steps[side]
+        starts = np.array([s.start_t for s in mine])
+        k = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(mine) - 1)
+        x, z, yaw = np.empty_like(t), np.empty_like(t), np.empty_like(t)
+        for i, s in enumerate(mine):
+            sel = k == i
+            if not sel.any():
+                continue
+            nxt = mine[i + 1] if i + 1 < len(mine) else None
+            # Each action runs linearly from its start pose to the next action's start pose.
+            ex, ez, eyaw = (nxt.x, nxt.z, nxt.yaw) if nxt else (s.x, s.z, s.yaw)
+            span = max((nxt.start_t if nxt else s.end_t) - s.start_t, 1e-9)
+            f = np.clip((t[sel] - s.start_t) / span, 0.0, 1.0)
+            x[sel], z[sel], yaw[sel] = s.x + (ex - s.x) * f, s.z + (ez - s.z) * f, \
+                s.yaw + (eyaw - s.yaw) * f
+        cols += [x, z, yaw]
+    return np.stack(cols, axis=1)
+
+
+def _summary(bout: Bout) -> dict[str, Any]:
+    hits = {f: sum(1 for s in bout.steps if s.fighter == f and s.hit_landed) for f in SIDES}
+    defenses = {"A": bout.final.a.defenses, "B": bout.final.b.defenses}
+    d = np.hypot(bout.track[:, 4] - bout.track[:, 1], bout.track[:, 5] - bout.track[:, 2])
+    return {
+        "bout_id": bout.bout_id, "seed": bout.seed, "styles": dict(zip(SIDES, bout.styles,
+                                                                     strict=True)),
+        "seconds": bout.seconds, "hits": hits, "defenses": defenses,
+        "attacks": {f: sum(1 for s in bout.steps if s.fighter == f and s.category == "attack")
+                    for f in SIDES},
+        "mean_distance_m": round(float(d.mean()), 4),
+        "nodes": int(sum(x.nodes for x in bout.decisions)),
+        "decisions": len(bout.decisions),
+        "incomplete_decisions": int(sum(not x.complete for x in bout.decisions)),
+        "search_s": round(float(sum(x.seconds for x in bout.decisions)), 4),
+    }
+

@@ -1,0 +1,259 @@
+"""A bout's motion as BVH: source clips stitched through the motion graph, root-aligned.
+
+For each fighter, every step of the bout plays a source clip of its label: the clip the action
+graph reaches from the previous step's clip (the nearest start of that label along the frame
+graph), or, first and wherever the graph has no row, the clip whose length is nearest the
+label's median. Each clip is time-warped to the step's planned length and root-aligned: its
+ground trajectory and heading are turned and moved so it starts where the planner put the
+fighter, and a linear correction spread over the clip makes it end where the next step starts
+(so consecutive clips meet, and the re-facing turn is spread over the previous action). At
+every junction the joints' rotations and the root height are offset-blended over
+``blend_frames`` (the jump is added back and faded out), so nothing pops.
+
+The skeleton is the source performer's own; units are the source file's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy.spatial.transform import Rotation
+
+from pipeline.bvh import Motion, write_bvh
+from pipeline.ingest import canonical_fighter, select_performer
+from pipeline.skeleton import UNIT_SCALE
+from pipeline.take import load_take
+from planner.bout import Bout, Step
+
+
+class ExportError(ValueError):
+    """Source captures the bout cannot be stitched from; the message names the file."""
+
+
+@dataclass
+class SourceMotion:
+    """One fighter of one source take: its own sub-skeleton and what stitching needs."""
+
+    motion: Motion
+    scale: float  # metres per file unit
+    heading: np.ndarray  # (F,) radians, facing from hips and shoulders
+    ground: np.ndarray  # (F, 2) root x, z in metres
+    root_pos_cols: list[int]  # columns of the root's X, Y, Z position channels
+    root_rot_cols: list[int]
+    root_order: str  # e.g. "ZXY" (intrinsic)
+
+
+def submotion(motion: Motion, joints: list[int]) -> Motion:
+    """The hierarchy of ``joints`` (one performer) as a motion of its own."""
+    remap = {j: k for k, j in enumerate(joints)}
+    cols = np.concatenate([np.arange(motion.channel_offsets[j], motion.channel_offsets[j + 1])
+                           for j in joints]).astype(int)
+    return Motion(
+        joint_names=[motion.joint_names[j] for j in joints],
+        parents=np.array([remap.get(int(motion.parents[j]), -1) for j in joints]),
+        offsets=motion.offsets[joints], channels=[motion.channels[j] for j in joints],
+        frames=motion.frames[:, cols], frame_time=motion.frame_time,
+        end_sites={remap[j]: v for j, v in motion.end_sites.items() if j in remap},
+        source=motion.source)
+
+
+def load_source(raw: Path, take_id: str, fighter: str) -> SourceMotion:
+    from pipeline.bvh import read_bvh
+
+    take = load_take(Path(raw) / take_id)
+    spec = take.fighters[fighter]
+    full = read_bvh(spec.file)
+    shared = take.fighters["A"].file == take.fighters["B"].file
+    root = spec.root if spec.root is not None else ("AB".index(fighter) if shared else 0)
+    joints = select_performer(full, root, source=str(spec.file))
+    motion = submotion(full, joints)
+    canon = canonical_fighter(full, spec, root=root, units=take.units, joint_map=None,
+                              place=False)
+    world = motion.positions()
+    scale = UNIT_SCALE[canon.units]
+    chans = motion.channels[0]
+    pos = [chans.index(f"{a}position") for a in "XYZ" if f"{a}position" in chans]
+    rot = [k for k, c in enumerate(chans) if c.endswith("rotation")]
+    if len(pos) != 3 or len(rot) != 3:
+        raise ExportError(f"{spec.file}: the root needs 3 position and 3 rotation channels "
+                          f"to be re-placed, it has {', '.join(chans)}")
+    return SourceMotion(motion, scale, np.radians(canon.yaw_deg), world[:, 0, [0, 2]] * scale,
+                        pos, rot, "".join(chans[k][0] for k in rot))
+
+
+def _rot_y(angle: float | np.ndarray) -> Rotation:
+    return Rotation.from_rotvec(np.outer(np.atleast_1d(angle), [0.0, 1.0, 0.0]))
+
+
+def pick_clips(steps: list[Step], actions: pd.DataFrame, graph: pd.DataFrame,
+               fighter: str) -> list[tuple[str, int, float, float]]:
+    """(take, segment, start_t, end_t) of the source clip of each of ``fighter``'s steps.
+
+    Among the clips of the step's label, the one whose own displacement, turn and length
+    are nearest what the plan asks of the step (so the root correction, and the foot sliding
+    it causes, stays small); the clip the action graph reaches from the previous one wins
+    when it is within 3 cm of the best.
+    """
+    mine = actions[actions["fighter"] == fighter]
+    by_label = {lb: g for lb, g in mine.groupby("label")}
+    g = graph[graph["fighter"] == fighter].set_index(["from_take", "from_segment", "to_label"])
+    out: list[tuple[str, int, float, float]] = []
+    for i, s in enumerate(steps):
+        cands = by_label.get(s.label)
+        if cands is None:
+            raise ExportError(f"no source clip of {s.label!r} for fighter {fighter}")
+        nxt = steps[i + 1] if i + 1 < len(steps) else None
+        length = (nxt.start_t if nxt else s.end_t) - s.start_t
+        cost = 0.5 * np.abs(cands["duration_s"].to_numpy() * min(length / max(
+            s.planned_end_t - s.start_t, 1e-6), 1.0) - length)
+        if nxt is not None:
+            c, sn = math.cos(s.yaw), math.sin(s.yaw)
+            wx, wz = nxt.x - s.x, nxt.z - s.z
+            lat, fwd = c * wx - sn * wz, sn * wx + c * wz  # into the start-facing frame
+            frac = min(length / max(s.planned_end_t - s.start_t, 1e-6), 1.0)
+            cost = cost + np.hypot(cands["dx"].to_numpy() * frac - lat,
+                                   cands["dz"].to_numpy() * frac - fwd)
+            turn = (nxt.yaw - s.yaw + math.pi) % (2 * math.pi) - math.pi
+            cost = cost + 0.3 * np.abs(np.radians(cands["dyaw"].to_numpy()) * frac - turn)
+        best = int(np.argmin(cost))
+        if out and (out[-1][0], out[-1][1], s.label) in g.index:
+            hit = g.loc[(out[-1][0], out[-1][1], s.label)]
+            hit = hit.iloc[0] if isinstance(hit, pd.DataFrame) else hit
+            via = np.flatnonzero((cands["take_id"].to_numpy() == hit["to_take"])
+                                 & (cands["segment_id"].to_numpy() == int(hit["to_segment"])))
+            if len(via) and cost[via[0]] <= cost[best] + 0.03:
+                best = int(via[0])
+        clip = cands.iloc[best]
+        out.append((str(clip["take_id"]), int(clip["segment_id"]), float(clip["start_t"]),
+                    float(clip["end_t"])))
+    return out
+
+
+@dataclass
+class Stitched:
+    motion: Motion
+    clip: np.ndarray  # (F,) index of the step each output frame plays (-1: none)
+    source_t: np.ndarray  # (F,) the source time it shows
+
+
+def stitch(steps: list[Step], clips: list[tuple[str, int, float, float]],
+           sources: Mapping[str, SourceMotion], seconds: float, blend_frames: int) -> Stitched:
+    """One fighter's bout motion from its steps and their source clips."""
+    first = sources[clips[0][0]]
+    layout = [c for c in first.motion.channels]
+    for take, src in sources.items():
+        if src.motion.channels != layout or src.motion.joint_names != first.motion.joint_names:
+            raise ExportError(f"{src.motion.source}: the skeleton differs from "
+                              f"{first.motion.source}'s; clips of one fighter must share a rig")
+    dt = first.motion.frame_time
+    n_out = int(round(seconds / dt))
+    t_out = np.arange(n_out) * dt
+    n_ch = first.motion.frames.shape[1]
+    out = np.empty((n_out, n_ch))
+    which, shown = np.full(n_out, -1), np.zeros(n_out)
+    rot_cols = np.array([k for k, c in enumerate(ch for chans in layout for ch in chans)
+                         if c.endswith("rotation")])
+    prev_last: np.ndarray | None = None
+    for i, (s, (take, _seg, c0, c1)) in enumerate(zip(steps, clips, strict=True)):
+        src = sources[take]
+        sel = np.flatnonzero((t_out >= s.start_t - 1e-9) & (t_out < s.end_t - 1e-9))
+        if not len(sel):
+            continue
+        rate = (c1 - c0) / max(s.planned_end_t - s.start_t, 1e-6)  # source s per bout s
+        t_src = c0 + (t_out[sel] - s.start_t) * rate
+        block = _sample(src.motion, t_src)
+        nxt = steps[i + 1] if i + 1 < len(steps) else None
+        block = _place(block, src, t_src, s, nxt, sel, t_out)
+        if prev_last is not None and blend_frames > 0:
+            _blend(block, prev_last, rot_cols, src.root_pos_cols[1], blend_frames)
+        out[sel] = block
+        which[sel], shown[sel] = i, t_src
+        prev_last = block[-1]
+    motion = Motion(first.motion.joint_names, first.motion.parents, first.motion.offsets,
+                    first.motion.channels, out, dt, first.motion.end_sites, [], "bout")
+    return Stitched(motion, which, shown)
+
+
+def _sample(motion: Motion, t: np.ndarray) -> np.ndarray:
+    """Channels at source times ``t`` (linear between frames; angles unwrapped first)."""
+    f = np.clip(t / motion.frame_time, 0, motion.n_frames - 1)
+    lo = np.floor(f).astype(int)
+    hi = np.minimum(lo + 1, motion.n_frames - 1)
+    w = (f - lo)[:, None]
+    a, b = motion.frames[lo], motion.frames[hi]
+    rot = np.array([c.endswith("rotation") for chans in motion.channels for c in chans])
+    d = b - a
+    d[:, rot] = (d[:, rot] + 180.0) % 360.0 - 180.0  # the short way round
+    return a + w * d
+
+
+def _place(block: np.ndarray, src: SourceMotion, t_src: np.ndarray, s: Step, nxt: Step | None,
+           sel: np.ndarray, t_out: np.ndarray) -> np.ndarray:
+    """Turn and move the clip so it starts at the step's pose and ends at the next one's."""
+    f_src = np.clip(t_src / src.motion.frame_time, 0, src.motion.n_frames - 1)
+    idx = np.round(f_src).astype(int)
+    h0 = float(src.heading[idx[0]])
+    g0 = src.ground[idx[0]]
+    rel = (src.ground[idx] - g0)  # metres in the source's frame
+    turn = s.yaw - h0
+    c, sn = math.cos(turn), math.sin(turn)
+    # Rotation about +y by `turn`: x' = c x + s z, z' = -s x + c z.
+    gx = s.x + c * rel[:, 0] + sn * rel[:, 1]
+    gz = s.z - sn * rel[:, 0] + c * rel[:, 1]
+    yaw_nat = s.yaw + np.unwrap(src.heading[idx] - h0)
+    ramp = np.zeros(len(sel))
+    corr = np.zeros(3)
+    if nxt is not None:
+        # The correction is complete when the next step starts, one frame after this clip's
+        # last: the natural pose there is extrapolated from the last two frames.
+        span = max(nxt.start_t - s.start_t, 1e-6)
+        ramp = np.clip((t_out[sel] - s.start_t) / span, 0.0, 1.0)
+        ahead = [2 * v[-1] - v[-2] if len(v) > 1 else v[-1] for v in (gx, gz, yaw_nat)]
+        corr = np.array([nxt.x - ahead[0], nxt.z - ahead[1],
+                         (nxt.yaw - ahead[2] + math.pi) % (2 * math.pi) - math.pi])
+    gx, gz = gx + ramp * corr[0], gz + ramp * corr[1]
+    extra = turn + ramp * corr[2]
+    out = block.copy()
+    # The root's rotation turned about +y; its ground position replaced (height kept).
+    order = src.root_order
+    r_src = Rotation.from_euler(order, block[:, src.root_rot_cols], degrees=True)
+    out[:, src.root_rot_cols] = (_rot_y(extra) * r_src).as_euler(order, degrees=True)
+    px, _, pz = src.root_pos_cols
+    out[:, px] = gx / src.scale - src.motion.offsets[0][0]
+    out[:, pz] = gz / src.scale - src.motion.offsets[0][2]
+    return out
+
+
+def _blend(block: np.ndarray, prev_last: np.ndarray, rot_cols: np.ndarray, height_col: int,
+           n: int) -> None:
+    """Offset blending at a junction: the jump from the previous frame, faded out."""
+    k = min(n, len(block))
+    cols = np.r_[rot_cols, height_col]
+    jump = prev_last[cols] - block[0, cols]
+    jump[:-1] = (jump[:-1] + 180.0) % 360.0 - 180.0
+    w = np.arange(1, k + 1) / (k + 1)
+    fade = 1.0 - (3 * w**2 - 2 * w**3)  # smoothstep down from ~1 to ~0
+    block[:k, cols] += fade[:, None] * jump
+
+
+def export_bvh(bout: Bout, raw: Path, curated: Path, out_dir: Path,
+               blend_frames: int) -> dict[str, Any]:
+    """Write ``out_dir/A.bvh`` and ``B.bvh``; returns the source clip of every step."""
+    actions = pd.read_parquet(Path(curated) / "actions.parquet")
+    graph = pd.read_parquet(Path(curated) / "action_graph.parquet")
+    report: dict[str, Any] = {}
+    for fighter in ("A", "B"):
+        steps = sorted((s for s in bout.steps if s.fighter == fighter), key=lambda s: s.start_t)
+        clips = pick_clips(steps, actions, graph, fighter)
+        sources = {take: load_source(raw, take, fighter) for take in sorted({c[0] for c in clips})}
+        motion = stitch(steps, clips, sources, bout.seconds, blend_frames).motion
+        write_bvh(motion, Path(out_dir) / f"{fighter}.bvh")
+        report[fighter] = clips
+    return report
+

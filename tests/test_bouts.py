@@ -1,0 +1,192 @@
+"""Bouts: generation, files, determinism, BVH export quality, experiments, bad input."""
+
+from __future__ import annotations
+
+import json
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+import yaml
+from conftest import build_small_data
+from typer.testing import CliRunner
+
+from pipeline.bvh import read_bvh
+from pipeline.cli import app
+from pipeline.schemas import BOUT_SCHEMA
+from planner.bouts import BoutSpec, bout_specs, play, run_experiments
+from planner.export import load_source, pick_clips, stitch
+
+ROOT = Path(__file__).resolve().parents[1]
+PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    return build_small_data(tmp_path_factory.mktemp("bouts"), takes=2, seconds=40,
+                            through="graph")
+
+
+def make_bout(data, out, *args):
+    result = runner.invoke(app, ["bout", "--tables", str(data / "curated"), "--raw",
+                                 str(data / "raw"), "--out", str(out), *args])
+    assert result.exit_code == 0, result.output
+    return out
+
+
+@pytest.fixture(scope="module")
+def bout_dir(data):
+    return make_bout(data, data / "bouts" / "b1", "--a", "long", "--b", "short",
+                     "--seconds", "12", "--seed", "5", "--html")
+
+
+def test_bout_files_and_table(bout_dir):
+    assert {p.name for p in bout_dir.iterdir()} == {"bout.parquet", "A.bvh", "B.bvh",
+                                                    "summary.json", "bout.html"}
+    table = pq.read_table(bout_dir / "bout.parquet")
+    assert table.schema.names == BOUT_SCHEMA.names
+    t = table.to_pandas()
+    for fighter, mine in t.groupby("fighter"):
+        mine = mine.sort_values("step")
+        assert mine["start_t"].iloc[0] == 0.0 and mine["end_t"].iloc[-1] == pytest.approx(12.0)
+        # Each fighter's actions tile the bout: every one starts where the last ended.
+        assert np.allclose(mine["start_t"].to_numpy()[1:], mine["end_t"].to_numpy()[:-1])
+        assert (mine["step"].to_numpy() == np.arange(len(mine))).all()
+    s = json.loads((bout_dir / "summary.json").read_text())
+    for f in "AB":
+        assert s["hits"][f] == int(t[(t.fighter == f) & (t.hit_landed == True)].shape[0])  # noqa: E712
+    assert set(s) >= {"hits", "defenses", "mean_distance_m", "nodes", "decisions", "search_s"}
+    assert 0.3 < s["mean_distance_m"] < 2.5 and s["incomplete_decisions"] == 0
+    # A strike that landed cut the victim's action: its next action is a reaction.
+    for r in t[t.hit_landed == True].itertuples():  # noqa: E712
+        victim = t[(t.fighter != r.fighter) & (t.start_t > r.start_t)
+                   & (t.start_t <= r.end_t + 1e-9)]
+        assert (victim["category"] == "reaction").any(), r
+
+
+def test_same_seed_same_bytes_other_seed_other_bout(data, bout_dir, tmp_path):
+    again = make_bout(data, tmp_path / "b1", "--a", "long", "--b", "short", "--seconds", "12",
+                      "--seed", "5", "--html")
+    for name in ("bout.parquet", "A.bvh", "B.bvh", "bout.html"):
+        assert (again / name).read_bytes() == (bout_dir / name).read_bytes(), name
+    s1, s2 = (json.loads((d / "summary.json").read_text()) for d in (bout_dir, again))
+    s1.pop("search_s"), s2.pop("search_s")
+    s1.pop("bout_id"), s2.pop("bout_id")
+    assert s1 == s2
+    other = make_bout(data, tmp_path / "b2", "--a", "long", "--b", "short", "--seconds", "12",
+                      "--seed", "6")
+    assert (other / "A.bvh").read_bytes() != (bout_dir / "A.bvh").read_bytes()
+
+
+def test_minimax_and_alphabeta_give_the_identical_bout(data):
+    cfg = PARAMS["planner"]
+    spec = BoutSpec("mm", "short", "short", 5.0, 11)
+    ab = play(spec, data / "curated", cfg, "alphabeta")
+    mm = play(spec, data / "curated", cfg, "minimax")
+    assert ab.table().equals(mm.table())
+    assert sum(d.nodes for d in ab.decisions) < sum(d.nodes for d in mm.decisions)
+
+
+def test_bvh_opens_in_other_readers_and_matches_ours(bout_dir):
+    import bvhio
+
+    ours = read_bvh(bout_dir / "A.bvh")
+    assert ours.n_frames == round(12.0 * ours.fps)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        root = bvhio.readAsHierarchy(str(bout_dir / "A.bvh"))
+    pos = ours.positions()
+    for k in (0, ours.n_frames // 2, ours.n_frames - 1):
+        root.loadPose(k)
+        theirs = {j.Name: np.array(j.PositionWorld) for j, _, _ in root.layout()}
+        for name in ("Hips", "Head", "LeftWrist", "RightToe"):
+            assert np.allclose(theirs[name], pos[k, ours.joint_index(name)], atol=1e-3)
+
+
+def _positions_m(path):
+    m = read_bvh(path)
+    return m, m.positions() / 100.0  # the synthetic rig is in cm
+
+
+def test_no_popping_roots_where_planned_and_bodies_apart(bout_dir, data):
+    t = pd.read_parquet(bout_dir / "bout.parquet")
+    ma, a = _positions_m(bout_dir / "A.bvh")
+    _, b = _positions_m(bout_dir / "B.bvh")
+    src = read_bvh(data / "raw" / "synth_000" / "A.bvh").positions() / 100.0
+    src_speed = np.linalg.norm(np.diff(src, axis=0), axis=2) * ma.fps
+    for fighter, p in (("A", a), ("B", b)):
+        speed = np.linalg.norm(np.diff(p, axis=0), axis=2) * ma.fps
+        # Never faster than the captures themselves move (a pop would be a spike).
+        assert speed.max() <= 1.2 * src_speed.max(), (fighter, speed.max(), src_speed.max())
+        mine = t[t.fighter == fighter]
+        starts = np.round(mine["start_t"].to_numpy() * ma.fps).astype(int)
+        starts = starts[starts < len(p)]
+        err = np.hypot(p[starts, 0, 0] - mine["x"].to_numpy()[:len(starts)],
+                       p[starts, 0, 2] - mine["z"].to_numpy()[:len(starts)])
+        assert np.median(err) < 0.02 and err.max() < 0.08  # each action starts where planned
+    torso = [ma.joint_index(n) for n in ("Hips", "Spine1", "Chest", "Neck", "Head")]
+    gap = np.linalg.norm(a[:, torso][:, :, None, [0, 2]] - b[:, torso][:, None, :, [0, 2]],
+                         axis=3).min(axis=(1, 2))
+    assert np.quantile(gap, 0.01) > 0.2 and gap.min() > 0.1
+
+
+def test_planted_feet_stay_nearly_planted(data):
+    cfg = PARAMS["planner"]
+    bout = play(BoutSpec("feet", "long", "short", 10.0, 2), data / "curated", cfg)
+    actions = pd.read_parquet(data / "curated" / "actions.parquet")
+    graph = pd.read_parquet(data / "curated" / "action_graph.parquet")
+    steps = sorted((s for s in bout.steps if s.fighter == "A"), key=lambda s: s.start_t)
+    clips = pick_clips(steps, actions, graph, "A")
+    sources = {take: load_source(data / "raw", take, "A") for take in {c[0] for c in clips}}
+    out = stitch(steps, clips, sources, bout.seconds, 6)
+    p = out.motion.positions() / 100.0
+    toe = [out.motion.joint_index(n) for n in ("LeftToe", "RightToe")]
+    fps = out.motion.fps
+    planted_out, all_out = [], []
+    for take, src in sources.items():
+        sp = src.motion.positions() / 100.0
+        src_speed = np.linalg.norm(np.diff(sp[:, toe], axis=0), axis=2) * fps
+        sel = np.flatnonzero(np.array([clips[i][0] == take for i in out.clip[:-1]]))
+        frames = np.clip(np.round(out.source_t[sel] * fps).astype(int), 0, len(src_speed) - 1)
+        speed = np.linalg.norm(p[sel + 1][:, toe] - p[sel][:, toe], axis=2) * fps
+        planted = src_speed[frames] < 0.05
+        planted_out.append(speed[planted])
+        all_out.append(speed)
+    planted_speed = np.concatenate(planted_out)
+    # Where the capture had a foot planted it moves well under walking pace (~1.4 m/s).
+    assert np.median(planted_speed) < 0.25 and np.quantile(planted_speed, 0.75) < 0.5
+    assert np.median(planted_speed) < np.median(np.concatenate(all_out))
+
+
+def test_bad_input_is_a_clear_error(data, tmp_path):
+    bad = runner.invoke(app, ["bout", "--tables", str(data / "curated"), "--a", "brawler",
+                              "--b", "short", "--out", str(tmp_path / "x")])
+    assert bad.exit_code == 1 and "unknown style 'brawler'" in bad.output
+    assert not (tmp_path / "x").exists()
+    none = runner.invoke(app, ["bout", "--tables", str(tmp_path), "--a", "long", "--b", "short",
+                               "--out", str(tmp_path / "y")])
+    assert none.exit_code == 1 and "actions.parquet: missing" in none.output
+    short = runner.invoke(app, ["bout", "--tables", str(data / "curated"), "--a", "long",
+                                "--b", "short", "--seconds", "0", "--out", str(tmp_path / "z")])
+    assert short.exit_code == 1 and "seconds > 0" in short.output
+    with pytest.raises(ValueError, match="bouts.list.x needs a, b and seed"):
+        bout_specs({"bouts": {"list": {"x": {"a": "long"}}}})
+
+
+def test_experiments_report_each_matchup_and_the_claims(data):
+    params = {**PARAMS, "experiments": {**PARAMS["experiments"], "bouts": 2, "seconds": 4}}
+    report = run_experiments(data / "curated", params, jobs=2)
+    assert set(report["matchups"]) == set(PARAMS["experiments"]["matchups"])
+    for m in report["matchups"].values():
+        assert m["bouts"] == 2 and len(m["per_bout"]) == 2
+        if m["styles"][0] != m["styles"][1]:  # sides alternate between bouts
+            assert {b["sides"][m["styles"][0]] for b in m["per_bout"]} == {"A", "B"}
+    assert set(report["claims"]) == {"1_short_fighters_trade_hits", "2_long_outhits_short",
+                                     "3_long_pair_defends_more_hits_less",
+                                     "4_outboxer_keeps_distance_and_lands"}
+    again = run_experiments(data / "curated", params, jobs=1)
+    assert again == report  # the same bouts whatever the number of processes
