@@ -213,10 +213,10 @@ planner:
   # the last width holds after). Short horizons search wide, long ones narrow, in about the
   # same time per decision.
   styles:
-    short: {horizon_s: 1.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0, beam: [12, 12, 12, 1]}
-    long: {horizon_s: 3.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0, beam: [4, 3, 2]}
-    outboxer: {horizon_s: 2.0, range_m: 1.25, wl: 1.5, wf: 0.7, wc: 1.0, beam: [6, 4, 2]}
-    infighter: {horizon_s: 2.0, range_m: 0.7, wl: 0.8, wf: 1.5, wc: 0.6, beam: [6, 4, 2]}
+    short: {horizon_s: 1.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0, beam: [6, 4, 2, 1]}
+    long: {horizon_s: 3.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0, beam: [6, 4, 2, 1]}
+    outboxer: {horizon_s: 2.0, range_m: 1.25, wl: 1.5, wf: 0.7, wc: 1.0, beam: [6, 4, 2, 1]}
+    infighter: {horizon_s: 2.0, range_m: 0.7, wl: 0.8, wf: 1.5, wc: 0.6, beam: [6, 4, 2, 1]}
 
 # Bouts the `bouts` stage generates (each into data/bouts/<id>/) and the paper's experiments.
 bouts:

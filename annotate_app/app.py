@@ -34,6 +34,7 @@ pages = [
     st.Page(str(here / "annotate.py"), title="Annotate"),
     st.Page(str(here / "timing.py"), title="Timing"),
     st.Page(str(here / "agreement.py"), title="Agreement"),
+    st.Page(str(here / "bouts.py"), title="Bouts"),
     st.Page(str(here / "rebuild.py"), title="Rebuild"),
 ]
 st.sidebar.caption(f"annotator: **{st.session_state['annotator']}** · data: `{data.root}`")

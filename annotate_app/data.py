@@ -46,6 +46,24 @@ class DataRoot:
     def labels_dir(self) -> Path:
         return self.root / "labels"
 
+    @property
+    def bouts_dir(self) -> Path:
+        return self.root / "bouts"
+
+    def bouts(self) -> list[str]:
+        """Bout folders that hold a complete bout (table, both BVH files, summary)."""
+        if not self.bouts_dir.is_dir():
+            return []
+        need = ("bout.parquet", "A.bvh", "B.bvh", "summary.json")
+        return sorted(d.name for d in self.bouts_dir.iterdir()
+                      if d.is_dir() and all((d / n).exists() for n in need))
+
+    def check_bout(self, bout_id: object) -> Path:
+        """The folder of a listed bout; anything else (paths, unknown ids) is refused."""
+        if not isinstance(bout_id, str) or bout_id not in self.bouts():
+            raise ValueError(f"unknown bout {bout_id!r}")
+        return self.bouts_dir / bout_id
+
     def takes(self) -> list[str]:
         return sorted(p.stem for p in self.frames_dir.glob("*.parquet"))
 

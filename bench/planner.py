@@ -7,6 +7,7 @@ the searches are the ones a bout asks for, not a hand-picked start position.
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 from pathlib import Path
 from typing import Any
@@ -37,10 +38,12 @@ def bout_states(lib: ActionLibrary, cfg: dict[str, Any], a: str, b: str, seconds
 
 
 def _shares(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any], states: list[State],
-            name: str) -> dict[str, float]:
+            name: str, beam: tuple[int, ...] | None = None) -> dict[str, float]:
     """Alpha-beta (ordering + table, one search to the horizon) against minimax, both
-    fighters in style ``name``."""
+    fighters in style ``name`` (with ``beam`` instead of the style's, if given)."""
     st = style(cfg, name)
+    if beam is not None:
+        st = dataclasses.replace(st, beam=beam)
     game = BoutGame(lib, (st, st), rules)
     ab_nodes, mm_nodes, shares = 0, 0, []
     for s in states:
@@ -86,11 +89,49 @@ def bench_planner(runs: int, curated: Path) -> dict[str, Any]:
         "complete_share": round(float(np.mean(complete)), 3),
         "decisions": len(states),
     }
-    for name, every in (("short", 2), ("infighter", 3)):
-        shares = _shares(lib, rules, cfg, states[::every], name)
-        key = f"{style(cfg, name).horizon_s:.0f}s"
+    # As the styles search (their beams), and at full width (every move that survives the
+    # pruning rules: the search's own efficiency, the paper's setting).
+    for name, every, beam, tag in (("short", 2, None, ""), ("infighter", 3, None, ""),
+                                   ("short", 2, (64, 64, 64, 1), "_full_width")):
+        shares = _shares(lib, rules, cfg, states[::every], name, beam)
+        key = f"{style(cfg, name).horizon_s:.0f}s{tag}"
         out[f"alphabeta_share_{key}"] = shares["median_share"]
         out[f"alphabeta_total_share_{key}"] = shares["total_share"]
-        out[f"alphabeta_share_{key}_style"] = name
     out["alphabeta_share_goal_1s"] = 0.25
     return out
+
+
+def bench_bouts(runs: int, curated: Path) -> dict[str, Any]:
+    """A 60-s long-versus-long bout (goal: 10x faster than real time, under 6 s, on one core)
+    and a matchup of 20 bouts on both cores against the same matchup on one."""
+    import time
+
+    import yaml
+
+    from planner.bouts import BoutSpec, play, run_experiments
+
+    if not (curated / "action_graph.parquet").exists():
+        return {"note": "run `make run` first: the bout bench needs the default tables"}
+    params = yaml.safe_load((curated.parents[1] / "params.yaml").read_text())
+    cfg = params["planner"]
+    times, bout = [], None
+    for k in range(runs):
+        t0 = time.perf_counter()
+        bout = play(BoutSpec("bench", "long", "long", 60.0, 100 + k), curated, cfg)
+        times.append(time.perf_counter() - t0)
+    assert bout is not None
+    seconds = statistics.median(times)
+    matchup = {**params, "experiments": {**params["experiments"], "bouts": 20,
+                                         "matchups": {"long_vs_short": ["long", "short"]}}}
+    wall = {}
+    for jobs in (1, 2):
+        t0 = time.perf_counter()
+        run_experiments(curated, matchup, jobs=jobs)
+        wall[jobs] = time.perf_counter() - t0
+    return {"bout_60s_long_long_s": round(seconds, 3),
+            "bout_60s_runs_s": [round(t, 3) for t in times],
+            "bout_faster_than_real_time": round(60.0 / seconds, 1), "bout_goal_s": 6.0,
+            "bout_nodes": bout.summary["nodes"], "bout_decisions": bout.summary["decisions"],
+            "matchup_20_bouts_2_cores_s": round(wall[2], 2),
+            "matchup_20_bouts_1_core_s": round(wall[1], 2),
+            "matchup_speedup": round(wall[1] / wall[2], 2)}

@@ -21,10 +21,11 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.fixtures import SHARED_REAL, long_boxing_file
-from bench.planner import bench_planner
+from bench.planner import bench_bouts, bench_planner
 from pipeline.bvh import BVHWarning, read_bvh
 
 RESULTS = Path(__file__).resolve().parent / "results.json"
+CURATED = Path(__file__).resolve().parents[1] / "data" / "curated"
 console = Console()
 
 
@@ -258,12 +259,14 @@ def main() -> None:
     with console.status("annotation app: Annotate view and a save"):
         results["app"] = bench_app(5)
     with console.status("planner: decisions at 3 s, alpha-beta against minimax at 1 s and 2 s"):
-        results["planner"] = bench_planner(5, Path(__file__).resolve().parents[1] / "data" / "curated")
+        results["planner"] = bench_planner(5, CURATED)
+    with console.status("bouts: a 60-s long-versus-long bout, a matchup of 20 bouts"):
+        results["bouts"] = bench_bouts(3, CURATED)
     RESULTS.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
     table = Table(title="Ringside bench (medians)")
     table.add_column("figure")
     table.add_column("value", justify="right")
-    for group in ("bvh", "synth", "actions", "pipeline", "app", "planner"):
+    for group in ("bvh", "synth", "actions", "pipeline", "app", "planner", "bouts"):
         for key, value in results[group].items():
             table.add_row(f"{group}.{key}", str(value))
     console.print(table)

@@ -244,9 +244,20 @@ def summary(
             t.add_row(r.attack_label, r.defense_label, str(r.count), f"{r.share:.0%}",
                       f"{r.delay_median_s:.3f}", f"{r.success_rate:.0%}", best)
         out.print(t)
+    bouts_dir = Path("data/bouts")
+    for summary_path in sorted(bouts_dir.glob("*/summary.json")):
+        s = json.loads(summary_path.read_text())
+        out.print(f"bout {summary_path.parent.name}: {s['styles']['A']} vs {s['styles']['B']}, "
+                  f"hits {s['hits']['A']}-{s['hits']['B']}, defenses {s['defenses']['A']}-"
+                  f"{s['defenses']['B']}, mean distance {s['mean_distance_m']:.2f} m -> "
+                  f"{summary_path.parent}/A.bvh, B.bvh, bout.html")
+    exp_path = bouts_dir / "experiments.json"
+    if exp_path.exists():
+        for name, c in json.loads(exp_path.read_text())["claims"].items():
+            out.print(f"experiment {name}: {'holds' if c['holds'] else 'does not hold'}")
     out.print(f"frames: {interim / 'frames'}/<take>.parquet; actions: {actions_path}; "
               f"quality: {metrics_path}; delay plots: data/curated/plots/delays.html "
-              f"(or `dvc plots show`)")
+              f"(or `dvc plots show`); experiments: {bouts_dir / 'experiments.html'}")
 
 
 @app.command()

@@ -129,7 +129,7 @@ def run_experiments(curated: Path, params: Mapping[str, Any], jobs: int = 1,
     ex = params.get("experiments") or {}
     n, seconds, seed0 = int(ex.get("bouts", 20)), float(ex.get("seconds", 30)), int(ex.get("seed", 0))
     matchups = {str(k): (str(v[0]), str(v[1])) for k, v in (ex.get("matchups") or {}).items()}
-    for name, (a, b) in matchups.items():
+    for a, b in matchups.values():
         style(cfg, a), style(cfg, b)  # unknown styles fail before any bout is played
     jobs_list, names = [], []
     for name, (a, b) in matchups.items():
@@ -199,7 +199,6 @@ def _claims(t: dict[str, Any]) -> dict[str, Any]:
 
 def write_experiments(report: dict[str, Any], out: Path) -> None:
     """experiments.json and experiments.html (hits, defenses and distance per matchup)."""
-    import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
     write_json(report, Path(out) / "experiments.json")

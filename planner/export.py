@@ -146,8 +146,8 @@ def stitch(steps: list[Step], clips: list[tuple[str, int, float, float]],
            sources: Mapping[str, SourceMotion], seconds: float, blend_frames: int) -> Stitched:
     """One fighter's bout motion from its steps and their source clips."""
     first = sources[clips[0][0]]
-    layout = [c for c in first.motion.channels]
-    for take, src in sources.items():
+    layout = list(first.motion.channels)
+    for src in sources.values():
         if src.motion.channels != layout or src.motion.joint_names != first.motion.joint_names:
             raise ExportError(f"{src.motion.source}: the skeleton differs from "
                               f"{first.motion.source}'s; clips of one fighter must share a rig")

@@ -11,9 +11,9 @@ attacker facing the victim) times one minus the success rate of the victim's def
 offense/defense table (0 when the defense started later than the latest start that ever
 worked). A strike the model expects to land (chance >= ``land_threshold``) cuts the victim's
 action and inserts a forced reaction (no choice); one landing on a fighter already reacting
-does its damage but does not restart the reaction (no stun-lock). **Simultaneity rule:** when both actions end
-at the same instant, A decides first and B decides next, at the same time, knowing A's choice
-(B's decision is the next node, before any time passes).
+does its damage but does not restart the reaction (no stun-lock). **Simultaneity rule:** when
+both actions end at the same instant, A decides first and B decides next, at the same time,
+knowing A's choice (B's decision is the next node, before any time passes).
 
 Objective per fighter, ``S = wl*F_loc + wf*F_fight + wc*F_control``, added up action by action:
 F_loc (at the end of each chosen action, times its duration) rewards being at the style's
@@ -188,6 +188,7 @@ class _Candidates(NamedTuple):
     cos_err: np.ndarray  # cosine of the facing error at the end
     gain: np.ndarray  # F_loc + F_control, weighted
     prospect: np.ndarray  # F_fight of a strike if the opponent carried on
+    rank: np.ndarray  # immediate effect per move, for the beam and the ordering
     impact: np.ndarray
 
 
@@ -393,8 +394,11 @@ class BoutGame:
             stop = k.answer[:, o.label] * ((o.start <= impact) & (impact < o.end)
                                           & (o.start - t <= k.latest[:, o.label]))
             prospect = st.wf * geom * (1.0 - stop) * k.damage
+        # Immediate effect: where the move leaves the fighter (F_loc as a rate, so a long
+        # action is not preferred for lasting long), its cost and its strike's prospect.
+        rank = st.wl * loc + st.wc * -(r.duration_cost * total + r.usage_cost * usage) + prospect
         return _Candidates(k.labels, t, yaw, begin, end, ex, ez, eyaw, d, cos_err, gain,
-                           prospect, impact)
+                           prospect, rank, impact)
 
     def _geom(self, reach: Any, ax: Any, az: Any, ayaw: Any, vx: Any, vz: Any) -> np.ndarray:
         """Chance a strike is in reach and aimed at the victim (1 inside reach, then falling
@@ -433,7 +437,7 @@ class BoutGame:
         idx = np.flatnonzero(keep)
         width = self.beam_width(sum(state.a.usage) + sum(state.b.usage))
         if len(idx) > width:
-            score = (cand.gain + cand.prospect)[idx]
+            score = cand.rank[idx]
             idx = np.sort(idx[np.lexsort((idx, -score))[:width]])
         return idx.tolist()
 
@@ -447,7 +451,7 @@ class BoutGame:
 
     def _move(self, state: State, side: int, cand: _Candidates, i: int) -> Move:
         label = int(cand.labels[i])
-        return Move(self.labels[label], float(cand.gain[i] + cand.prospect[i]),
+        return Move(self.labels[label], float(cand.rank[i]),
                     lambda: self._child(state, side, cand, i))
 
     def _child(self, state: State, side: int, cand: _Candidates, i: int) -> tuple[State, Body]:

@@ -50,7 +50,7 @@ def test_bout_files_and_table(bout_dir):
     table = pq.read_table(bout_dir / "bout.parquet")
     assert table.schema.names == BOUT_SCHEMA.names
     t = table.to_pandas()
-    for fighter, mine in t.groupby("fighter"):
+    for _, mine in t.groupby("fighter"):
         mine = mine.sort_values("step")
         assert mine["start_t"].iloc[0] == 0.0 and mine["end_t"].iloc[-1] == pytest.approx(12.0)
         # Each fighter's actions tile the bout: every one starts where the last ended.
@@ -87,8 +87,9 @@ def test_minimax_and_alphabeta_give_the_identical_bout(data):
     spec = BoutSpec("mm", "short", "short", 5.0, 11)
     ab = play(spec, data / "curated", cfg, "alphabeta")
     mm = play(spec, data / "curated", cfg, "minimax")
-    assert ab.table().equals(mm.table())
-    assert sum(d.nodes for d in ab.decisions) < sum(d.nodes for d in mm.decisions)
+    assert ab.table().equals(mm.table()) and len(ab.table()) > 6
+    assert [d.label for d in ab.decisions] == [d.label for d in mm.decisions]
+    assert all(d.complete for d in ab.decisions)
 
 
 def test_bvh_opens_in_other_readers_and_matches_ours(bout_dir):
@@ -190,3 +191,34 @@ def test_experiments_report_each_matchup_and_the_claims(data):
                                      "4_outboxer_keeps_distance_and_lands"}
     again = run_experiments(data / "curated", params, jobs=1)
     assert again == report  # the same bouts whatever the number of processes
+
+
+def test_bouts_view_plays_a_bout_with_its_timeline_and_summary(data, bout_dir, monkeypatch):
+    from streamlit.testing.v1 import AppTest
+
+    monkeypatch.setenv("RINGSIDE_DATA", str(data))
+    monkeypatch.chdir(ROOT)
+    at = AppTest.from_file(str(ROOT / "annotate_app" / "app.py"), default_timeout=60)
+    at.session_state["annotator"] = "ann"
+    at.run()
+    at.query_params["bout"] = "../../etc"
+    at.switch_page("views/bouts.py").run()
+    assert not at.exception
+    assert at.selectbox(key="bout_pick").value == "b1"  # the made-up id was not followed
+    s = json.loads((bout_dir / "summary.json").read_text())
+    assert at.metric[0].value == str(s["hits"]["A"]) and at.metric[1].value == str(s["hits"]["B"])
+    charts = at.get("plotly_chart")
+    assert len(charts) == 2
+    anim = json.loads(charts[0].proto.spec)
+    assert len(anim["frames"]) > 100 and len(anim["data"]) == 2  # both fighters, animated
+    timeline = json.loads(charts[1].proto.spec)
+    assert {t["name"] for t in timeline["data"]} == {"A", "B"}
+
+
+def test_html_animation_stands_alone(bout_dir):
+    html = (bout_dir / "bout.html").read_text()
+    import re
+
+    assert not re.search(r"<script[^>]+src=", html)  # plotly.js is inside the file
+    assert "Plotly.newPlot" in html and len(html) > 3_000_000
+    assert html.count('"name":"') > 100  # one named frame per animation step

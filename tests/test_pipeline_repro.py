@@ -14,7 +14,9 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 STAGES = ["synth", "ingest", "labels", "features", "segment", "cluster", "interactions",
-          "graph", "metrics"]
+          "graph", "metrics", "bouts@long_vs_short", "bouts@outboxer_vs_infighter",
+          "experiments"]
+PLANNED = {"bouts@long_vs_short", "bouts@outboxer_vs_infighter", "experiments"}
 
 
 def _sh(cwd: Path, *cmd: str) -> subprocess.CompletedProcess:
@@ -36,6 +38,8 @@ def _copy_repo(dest: Path, seed: int = 99) -> Path:
     params = yaml.safe_load((dest / "params.yaml").read_text())
     params["synth"].update(seed=seed, takes=2, seconds=20)
     params["data"]["jobs"] = 1
+    params["bouts"]["seconds"] = 3
+    params["experiments"].update(bouts=1, seconds=3)
     (dest / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     assert _sh(dest, "git", "init", "-q").returncode == 0
     assert _sh(dest, "git", "add", "-A").returncode == 0
@@ -81,6 +85,9 @@ def test_two_fresh_runs_give_the_same_bytes(repo, tmp_path):
 def test_metrics_and_plots_need_no_code(repo):
     shown = _sh(repo, str(BIN / "dvc"), "metrics", "show")
     assert shown.returncode == 0 and "boundary_f1" in shown.stdout
+    assert "experiments.json" in shown.stdout
+    for bout in ("long_vs_short", "outboxer_vs_infighter"):
+        assert (repo / "data" / "bouts" / bout / "summary.json").exists()
     plots = _sh(repo, str(BIN / "dvc"), "plots", "show", "-o", "plots_out")
     assert plots.returncode == 0 and (repo / "plots_out" / "index.html").exists()
 
@@ -101,7 +108,7 @@ def test_a_new_seed_reruns_everything(repo, tmp_path):
 
 def test_a_segmentation_parameter_reruns_only_what_follows(repo, tmp_path):
     assert _ran_after_param_change(tmp_path / "tuned", "segment", "threshold", 0.45) == {
-        "segment", "cluster", "interactions", "graph", "metrics"}
+        "segment", "cluster", "interactions", "graph", "metrics", *PLANNED}
 
 
 def test_one_annotation_reruns_only_what_follows_labels(repo, tmp_path):
@@ -111,10 +118,19 @@ def test_one_annotation_reruns_only_what_follows_labels(repo, tmp_path):
                 "--start", "3.0", "--end", "3.4", "--value", "jab", "--annotator", "ann")
     assert added.returncode == 0, added.stdout + added.stderr
     assert _ran(_repro(other)) == {"labels", "segment", "cluster", "interactions", "graph",
-                                   "metrics"}
+                                   "metrics", *PLANNED}
     import pandas as pd
 
     labels = pd.read_parquet(other / "data" / "labels" / "labels.parquet")
     mine = labels[labels["annotator"] == "ann"]
     assert mine[["take_id", "fighter", "start_t", "end_t", "label"]].values.tolist() == [
         ["synth_000", "B", 3.0, 3.4, "jab"]]
+
+
+def test_a_style_parameter_reruns_only_the_bouts(repo, tmp_path):
+    other = _copy_repo(tmp_path / "styled")
+    _repro(other)
+    params = yaml.safe_load((other / "params.yaml").read_text())
+    params["planner"]["styles"]["long"]["wl"] = 0.7
+    (other / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    assert _ran(_repro(other)) == PLANNED
