@@ -121,6 +121,16 @@ def bench_bouts(runs: int, curated: Path) -> dict[str, Any]:
         times.append(time.perf_counter() - t0)
     assert bout is not None
     seconds = statistics.median(times)
+    import tempfile
+
+    from planner.bouts import write_bout
+
+    writes = []
+    for _ in range(runs):
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            write_bout(bout, Path(tmp), curated.parents[0] / "raw", curated, 6)
+            writes.append(time.perf_counter() - t0)
     matchup = {**params, "experiments": {**params["experiments"], "bouts": 20,
                                          "matchups": {"long_vs_short": ["long", "short"]}}}
     wall = {}
@@ -131,6 +141,7 @@ def bench_bouts(runs: int, curated: Path) -> dict[str, Any]:
     return {"bout_60s_long_long_s": round(seconds, 3),
             "bout_60s_runs_s": [round(t, 3) for t in times],
             "bout_faster_than_real_time": round(60.0 / seconds, 1), "bout_goal_s": 6.0,
+            "bout_files_s": round(statistics.median(writes), 3),  # parquet, BVH, summary
             "bout_nodes": bout.summary["nodes"], "bout_decisions": bout.summary["decisions"],
             "matchup_20_bouts_2_cores_s": round(wall[2], 2),
             "matchup_20_bouts_1_core_s": round(wall[1], 2),

@@ -65,13 +65,15 @@ def select_performer(motion: Motion, root: int, *, source: str) -> list[int]:
 
 
 def canonical_fighter(motion: Motion, spec: FighterSpec, *, root: int, units: str,
-                      joint_map: Mapping[str, str] | None, place: bool = True) -> FighterFrames:
-    """Canonical positions of one performer of ``motion``, in metres, floor at y = 0."""
+                      joint_map: Mapping[str, str] | None, place: bool = True,
+                      world: np.ndarray | None = None) -> FighterFrames:
+    """Canonical positions of one performer of ``motion``, in metres, floor at y = 0
+    (``world``: ``motion.positions()`` if the caller already has them)."""
     source = str(spec.file)
     joints = select_performer(motion, root, source=source)
     names = [motion.joint_names[j] for j in joints]
     index = resolve_joint_map(names, joint_map, source=source)
-    world = motion.positions()
+    world = motion.positions() if world is None else world
     canon = world[:, [joints[index[c]] for c in CANONICAL_JOINTS]]
     notes: list[str] = []
     if units == "auto":

@@ -73,9 +73,10 @@ def load_source(raw: Path, take_id: str, fighter: str) -> SourceMotion:
     root = spec.root if spec.root is not None else ("AB".index(fighter) if shared else 0)
     joints = select_performer(full, root, source=str(spec.file))
     motion = submotion(full, joints)
+    world_full = full.positions()  # once: the canonical joints and the root come from it
     canon = canonical_fighter(full, spec, root=root, units=take.units, joint_map=None,
-                              place=False)
-    world = motion.positions()
+                              place=False, world=world_full)
+    world = world_full[:, joints]
     scale = UNIT_SCALE[canon.units]
     chans = motion.channels[0]
     pos = [chans.index(f"{a}position") for a in "XYZ" if f"{a}position" in chans]
