@@ -107,8 +107,8 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
             if steps[attacker][-1].category == "attack":
                 steps[attacker][-1].hit_landed = landed
             if cut:  # the victim's action is cut; its forced reaction starts
-                cut = steps[1 - attacker][-1]
-                cut.end_t, cut.interrupted = ti, True
+                victim_step = steps[1 - attacker][-1]
+                victim_step.end_t, victim_step.interrupted = ti, True
                 steps[1 - attacker].append(_step(world, 1 - attacker, victim))
         state = moved.child
     all_steps = [s for side in (0, 1) for s in steps[side] if s.start_t < seconds]

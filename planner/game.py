@@ -518,6 +518,3 @@ class BoutGame:
         score = state.score + sign * (gain_att - gain_def)
         return State(attacker, victim, score) if side == 0 else State(victim, attacker, score)
 
-
-def decision_side(state: State) -> str:
-    return SIDES[BoutGame.side(state)]
