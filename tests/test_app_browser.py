@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import socket
 import subprocess
 import sys
@@ -32,7 +33,12 @@ def _free_port() -> int:
 def server(tmp_path_factory):
     if not Path(CHROMIUM).exists():
         pytest.fail(f"{CHROMIUM} is missing: `make test` installs Debian's chromium")
-    d = build_small_data(tmp_path_factory.mktemp("browser") / "data", takes=1, seconds=20)
+    d = build_small_data(tmp_path_factory.mktemp("browser") / "data", takes=1, seconds=20,
+                         through="graph")
+    from planner.bouts import BoutSpec, play, write_bout
+
+    bout = play(BoutSpec("demo", "long", "short", 6.0, 1), d / "curated", PARAMS["planner"])
+    write_bout(bout, d / "bouts" / "demo", d / "raw", d / "curated", 6)
     port = _free_port()
     env = {**os.environ, "RINGSIDE_DATA": str(d)}
     proc = subprocess.Popen(
@@ -97,4 +103,31 @@ def test_relabel_persists_and_timing_shows_the_histogram(server):
         expect(page.get_by_text("Defense delay after attack start")).to_be_visible(timeout=30000)
         expect(page.locator(".js-plotly-plot").first).to_be_visible()
         page.screenshot(path=str(ARTIFACTS / "timing.png"), full_page=True)
+        browser.close()
+
+
+def test_bouts_view_shows_the_animation_and_the_timeline(server):
+    from playwright.sync_api import expect, sync_playwright
+
+    url, d = server
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=[
+            "--headless", "--no-sandbox", "--disable-background-networking",
+            "--disable-component-update", "--disable-sync", "--no-first-run"])
+        page = browser.new_page(viewport={"width": 1400, "height": 1400})
+        page.goto(f"{url}/bouts")
+        page.get_by_label("Your name").fill("viewer")
+        page.get_by_role("button", name="Start").click()
+        page.get_by_role("link", name="Bouts").click()
+        expect(page.get_by_role("heading", name="Bouts")).to_be_visible(timeout=30000)
+        expect(page.locator(".js-plotly-plot")).to_have_count(2, timeout=60000)
+        expect(page.get_by_text("A hits")).to_be_visible()
+        expect(page.get_by_text("play", exact=True).first).to_be_visible(timeout=30000)
+        slider = page.get_by_text(re.compile(r"^t = \d")).first
+        expect(slider).to_contain_text("0.00", timeout=30000)
+        page.get_by_text("play", exact=True).first.click()  # the animation runs in the page
+        page.wait_for_timeout(1500)
+        expect(slider).not_to_contain_text("0.00")  # it moved on
+        page.screenshot(path=str(ARTIFACTS / "bouts.png"), full_page=True)
         browser.close()

@@ -106,6 +106,10 @@ def test_bvh_opens_in_other_readers_and_matches_ours(bout_dir):
         theirs = {j.Name: np.array(j.PositionWorld) for j, _, _ in root.layout()}
         for name in ("Hips", "Head", "LeftWrist", "RightToe"):
             assert np.allclose(theirs[name], pos[k, ours.joint_index(name)], atol=1e-3)
+    import pybvh
+
+    assert np.allclose(pybvh.read_bvh_file(bout_dir / "B.bvh").joint_positions(),
+                       read_bvh(bout_dir / "B.bvh").positions(), atol=1e-3)
 
 
 def _positions_m(path):
