@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.bout import run_bout
 from planner.decide import Planner
 from planner.game import BoutGame, State
 from planner.library import ActionLibrary, load_library
@@ -24,17 +25,8 @@ from planner.styles import Rules, load_rules, style
 def bout_states(lib: ActionLibrary, cfg: dict[str, Any], a: str, b: str, seconds: float,
                 seed: int = 7) -> list[State]:
     """The decision states of a ``seconds``-long bout between styles ``a`` and ``b``."""
-    rules = load_rules(cfg)
     styles = (style(cfg, a), style(cfg, b))
-    world, planner = BoutGame(lib, styles, rules), Planner(lib, styles, rules)
-    rng = np.random.default_rng(seed)
-    world.outcome = lambda p: rng.random() < p
-    state, out = world.start(1.1), []
-    while state.t < seconds:
-        out.append(state)
-        move, _ = planner.decide(state)
-        state = world.for_decision(state).choose(state, move.label).child
-    return out
+    return run_bout(lib, styles, load_rules(cfg), seconds, seed, start_distance=1.1).states
 
 
 def _shares(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any], states: list[State],

@@ -50,6 +50,7 @@ class Bout:
     decisions: list[Decision]
     final: State
     track: np.ndarray  # (T, 7): t, A x z yaw, B x z yaw sampled at 30 Hz
+    states: list[State] = field(default_factory=list)  # the state at each decision
     summary: dict[str, Any] = field(default_factory=dict)
 
     def table(self) -> pd.DataFrame:
@@ -96,7 +97,9 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
     for side in (0, 1):
         steps[side].append(_step(world, side, state[side]))
     decisions: list[Decision] = []
+    states: list[State] = []
     while state.t < seconds:
+        states.append(state)
         move, decision = planner.decide(state)
         decisions.append(decision)
         side = world.side(state)
@@ -116,7 +119,7 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
         s.end_t = min(s.end_t, seconds)
     track = _track(steps, seconds)
     bout = Bout(bout_id, seed, (styles[0].name, styles[1].name), seconds, all_steps, decisions,
-                state, track)
+                state, track, states)
     bout.summary = _summary(bout)
     return bout
 

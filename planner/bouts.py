@@ -169,12 +169,9 @@ def _aggregate(m: dict[str, Any]) -> dict[str, Any]:
 
 def _claims(t: dict[str, Any]) -> dict[str, Any]:
     """The paper's four findings as checks over the matchup table (None: matchup missing)."""
-    def get(name: str) -> dict[str, Any] | None:
-        return t.get(name)
-
     out: dict[str, Any] = {}
-    ss, ls, ll = get("short_vs_short"), get("long_vs_short"), get("long_vs_long")
-    oi, ii = get("outboxer_vs_infighter"), get("infighter_vs_infighter")
+    ss, ls, ll = t.get("short_vs_short"), t.get("long_vs_short"), t.get("long_vs_long")
+    oi, ii = t.get("outboxer_vs_infighter"), t.get("infighter_vs_infighter")
     if ss:
         out["1_short_fighters_trade_hits"] = {
             "hits_per_bout": ss["hits_per_bout"], "defenses_per_bout": ss["defenses_per_bout"],

@@ -111,13 +111,12 @@ def pick_clips(steps: list[Step], actions: pd.DataFrame, graph: pd.DataFrame,
             raise ExportError(f"no source clip of {s.label!r} for fighter {fighter}")
         nxt = steps[i + 1] if i + 1 < len(steps) else None
         length = (nxt.start_t if nxt else s.end_t) - s.start_t
-        cost = 0.5 * np.abs(cands["duration_s"].to_numpy() * min(length / max(
-            s.planned_end_t - s.start_t, 1e-6), 1.0) - length)
+        frac = min(length / max(s.planned_end_t - s.start_t, 1e-6), 1.0)  # of it played
+        cost = 0.5 * np.abs(cands["duration_s"].to_numpy() * frac - length)
         if nxt is not None:
             c, sn = math.cos(s.yaw), math.sin(s.yaw)
             wx, wz = nxt.x - s.x, nxt.z - s.z
             lat, fwd = c * wx - sn * wz, sn * wx + c * wz  # into the start-facing frame
-            frac = min(length / max(s.planned_end_t - s.start_t, 1e-6), 1.0)
             cost = cost + np.hypot(cands["dx"].to_numpy() * frac - lat,
                                    cands["dz"].to_numpy() * frac - fwd)
             turn = (nxt.yaw - s.yaw + math.pi) % (2 * math.pi) - math.pi

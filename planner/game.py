@@ -232,18 +232,15 @@ class BoutGame:
                 for a, nxt in succ.items()})
             self.bridge.append({(self.index[a], self.index[b]): c for a, nxt in succ.items()
                                 for b, c in nxt.items() if isinstance(c, float)})
-        self.answers = {(self.index[a], self.index[d]): s for (a, d), s in library.answers.items()
-                        if a in self.index and d in self.index}
-        self.latest = {(self.index[a], self.index[d]): s for (a, d), s in library.latest.items()
-                       if a in self.index and d in self.index}
         self.reaction = [self._reactions(side) for side in (0, 1)]
         self.guard = self.index["guard"]
         n = len(labels)
         self._answer = np.zeros((n, n))
         self._latest = np.full((n, n), INF)
-        for (a, d), v in self.answers.items():
-            self._answer[a, d] = v
-            self._latest[a, d] = self.latest.get((a, d), INF)
+        for (a, d), v in library.answers.items():
+            if a in self.index and d in self.index:
+                self._answer[self.index[a], self.index[d]] = v
+                self._latest[self.index[a], self.index[d]] = library.latest.get((a, d), INF)
         self._table = [self._choices_table(side) for side in (0, 1)]
         self._cos_back = math.cos(rules.back_turn_rad)
         self._moves: dict[State, list[Move]] = {}
@@ -478,9 +475,9 @@ class BoutGame:
             geom *= max(0.0, math.cos(facing_error(ax, az, ayaw, vx, vz)))
         stop = 0.0
         if victim.start <= t < victim.end:
-            pair = (attacker.label, victim.label)
-            s = self.answers.get(pair, 0.0)
-            if s and victim.start - attacker.start <= self.latest.get(pair, INF) + 1e-9:
+            s = float(self._answer[attacker.label, victim.label])
+            if s and (victim.start - attacker.start
+                      <= float(self._latest[attacker.label, victim.label]) + 1e-9):
                 stop = s
         return geom * (1.0 - stop), geom
 

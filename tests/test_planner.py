@@ -10,7 +10,8 @@ import pytest
 import yaml
 from conftest import build_small_data
 
-from planner.decide import Planner, planner_from_params
+from planner.bout import run_bout
+from planner.decide import planner_from_params
 from planner.game import BoutGame
 from planner.library import load_library
 from planner.search import Searcher, minimax
@@ -31,14 +32,8 @@ def real_states(curated, n, seed=3):
     lib = load_library(curated)
     rules = load_rules(CFG)
     styles = (style(CFG, "short"), style(CFG, "short"))
-    world, planner = BoutGame(lib, styles, rules), Planner(lib, styles, rules)
-    rng = np.random.default_rng(seed)
-    world.outcome = lambda p: rng.random() < p
-    state, out = world.start(1.1), []
-    while len(out) < n:
-        out.append(state)
-        move, _ = planner.decide(state)
-        state = world.for_decision(state).choose(state, move.label).child
+    out = run_bout(lib, styles, rules, 1.0 * n, seed, start_distance=1.1).states[:n]
+    assert len(out) == n
     return lib, rules, out
 
 
