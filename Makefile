@@ -44,10 +44,13 @@ bench: $(DEVSTAMP)
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc repro -q
 	$(BIN)/python -m bench.run
 
-# The annotation app on the data folder in RINGSIDE_DATA (default data/).
+# The annotation app on the data folder in RINGSIDE_DATA (default data/), on 127.0.0.1 only.
+# APP_ADDRESS=0.0.0.0 serves it to the network, which needs RINGSIDE_APP_USERS (a login).
+APP_ADDRESS ?= $(or $(RINGSIDE_APP_ADDRESS),127.0.0.1)
+APP_PORT    ?= 8501
 app: $(STAMP)
 	$(BIN)/ringside labels --init --labels "$${RINGSIDE_DATA:-data}/labels"
-	$(BIN)/streamlit run annotate_app/app.py --server.headless true --browser.gatherUsageStats false
+	$(BIN)/python -m annotate_app serve --address $(APP_ADDRESS) --port $(APP_PORT)
 
 clean:
 	rm -rf $(VENV) data/interim data/curated data/bouts .pytest_cache

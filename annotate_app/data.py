@@ -13,8 +13,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pipeline.label_store import Edit, LabelStore, clean_label
+from pipeline.label_store import Edit, LabelStore, clean_label, paint_ranges
 from pipeline.params import load_params
+from pipeline.skeleton import CANONICAL_JOINTS
+from pipeline.stages import _fps
 
 CATEGORY_COLOURS = {"attack": "#d62728", "defense": "#1f77b4", "transition": "#2ca02c",
                     "reaction": "#ff7f0e", "idle": "#9e9e9e"}
@@ -90,35 +92,54 @@ class DataRoot:
         path = self.curated / f"{name}.parquet"
         return pd.read_parquet(path) if path.exists() else pd.DataFrame()
 
+    def seed_labels(self) -> pd.DataFrame:
+        path = self.labels_dir / "seed_labels.parquet"
+        return pd.read_parquet(path) if path.exists() else pd.DataFrame()
+
+    def params(self) -> dict:
+        """The project's params.yaml (the app runs from the project folder): the same numbers
+        the pipeline computes with."""
+        return dict(load_params(Path("params.yaml"))) if Path("params.yaml").exists() else {}
+
     def taxonomy(self) -> dict[str, dict]:
-        params = load_params(Path("params.yaml")) if Path("params.yaml").exists() else {}
-        return dict(params.get("taxonomy", {}))
+        return dict(self.params().get("taxonomy", {}))
+
+
+def poses(frames: pd.DataFrame) -> tuple[dict[str, np.ndarray], float]:
+    """fighter -> canonical joint positions (F, J, 3) in metres, and the frame rate."""
+    out = {}
+    for f in ("A", "B"):
+        g = frames[frames["fighter"] == f].sort_values("frame")
+        cols = [f"{j}_{a}" for j in CANONICAL_JOINTS for a in "xyz"]
+        out[f] = g[cols].to_numpy(np.float32).reshape(len(g), len(CANONICAL_JOINTS), 3)
+    return out, _fps(frames.loc[frames["fighter"] == "A", "t"].to_numpy())
 
 
 def timeline(actions: pd.DataFrame, store: LabelStore, take_id: str, fighter: str,
-             taxonomy: dict[str, dict]) -> pd.DataFrame:
+             taxonomy: dict[str, dict], seeds: pd.DataFrame | None = None) -> pd.DataFrame:
     """One fighter's segments as an annotator sees them now: the pipeline's segments with the
-    store's labelled ranges painted over them (so edits show before the next rebuild)."""
+    store's labelled ranges painted over them (so edits show before the next rebuild).
+    ``label_source`` is ``seed`` where the pipeline's human label is a generator's seed."""
     segs = actions[(actions["take_id"] == take_id) & (actions["fighter"] == fighter)]
-    rows = [[r.start_t, r.end_t, r.label, r.category, r.label_source, float(r.confidence),
-             int(r.cluster_id), False, None] for r in segs.sort_values("start_t").itertuples()]
+    segs = segs.sort_values("start_t")
+    seeded: set[tuple[float, float]] = set()
+    if seeds is not None and len(seeds):
+        mine = seeds[(seeds["take_id"] == take_id) & (seeds["fighter"] == fighter)]
+        seeded = {(round(a, 4), round(b, 4)) for a, b in zip(mine["start_t"], mine["end_t"],
+                                                                 strict=True)}
+    rows = [[r.start_t, r.end_t, r.label, r.category,
+             "seed" if r.label_source == "human" and (round(r.start_t, 4), round(r.end_t, 4))
+             in seeded else r.label_source, float(r.confidence), int(r.cluster_id), False, None]
+            for r in segs.itertuples()]
+    starts, ends = segs["start_t"].to_numpy(), segs["end_t"].to_numpy()
+    clusters = segs["cluster_id"].to_numpy()
     human = store.current_labels([take_id])
-    human = human[human["fighter"] == fighter]
-    for h in human.itertuples():
-        cut = []
-        for r in rows:
-            if r[1] <= h.start_t or r[0] >= h.end_t:
-                cut.append(r)
-                continue
-            if r[0] < h.start_t:
-                cut.append([r[0], h.start_t, *r[2:]])
-            if r[1] > h.end_t:
-                cut.append([h.end_t, r[1], *r[2:]])
+    for h in human[human["fighter"] == fighter].sort_values("event_id").itertuples():
         category = taxonomy.get(h.label, {}).get("category", "transition")
-        cluster = next((r[6] for r in rows if r[0] <= h.start_t < r[1]), -1)
-        cut.append([h.start_t, h.end_t, h.label, category, "human", 1.0, cluster,
-                    bool(h.verified), h.annotator])
-        rows = sorted(cut, key=lambda r: r[0])
+        inside = np.flatnonzero((starts <= h.start_t) & (h.start_t < ends))
+        cluster = int(clusters[inside[0]]) if len(inside) else -1
+        rows = paint_ranges(rows, [h.start_t, h.end_t, h.label, category, "human", 1.0, cluster,
+                                   bool(h.verified), h.annotator])
     out = pd.DataFrame(rows, columns=["start_t", "end_t", "label", "category", "label_source",
                                       "confidence", "cluster_id", "verified", "annotator"])
     out.insert(0, "segment", np.arange(len(out)))

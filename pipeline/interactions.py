@@ -125,38 +125,3 @@ def delay_histogram(responses: pd.DataFrame, bin_s: float = 0.025) -> pd.DataFra
                       "delay_s": np.round(bins, 4)})
     return h.groupby(["attack", "defense", "delay_s"], as_index=False).size().rename(
         columns={"size": "count"})
-
-
-def delay_figure(responses: pd.DataFrame, table: pd.DataFrame, bin_s: float = 0.025) -> Any:
-    """A plotly figure: for each attack, delays stacked by defense, with success rates."""
-    import plotly.graph_objects as go
-    from plotly.subplots import make_subplots
-
-    hist = delay_histogram(responses, bin_s)
-    attacks = sorted(hist["attack"].unique()) if len(hist) else []
-    cols = 3
-    n_rows = max(1, -(-len(attacks) // cols))
-    titles = []
-    for a in attacks:
-        t = table[(table["attack_label"] == a) & (table["defense_label"] != "none")]
-        rates = ", ".join(f"{d} {s:.0%}" for d, s in zip(t["defense_label"], t["success_rate"],
-                                                         strict=True))
-        titles.append(f"{a}<br><sup>{rates}</sup>")
-    fig = make_subplots(rows=n_rows, cols=cols, subplot_titles=titles or ["no defenses"])
-    palette = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
-               "#7f7f7f", "#bcbd22", "#17becf"]
-    defenses = sorted(hist["defense"].unique()) if len(hist) else []
-    for k, a in enumerate(attacks):
-        sub = hist[hist["attack"] == a]
-        for j, d in enumerate(defenses):
-            part = sub[sub["defense"] == d]
-            if part.empty:
-                continue
-            fig.add_trace(go.Bar(x=part["delay_s"], y=part["count"], name=d, legendgroup=d,
-                                 showlegend=k == 0 or d not in set(
-                                     hist[hist["attack"].isin(attacks[:k])]["defense"]),
-                                 marker_color=palette[j % len(palette)]),
-                          row=k // cols + 1, col=k % cols + 1)
-    fig.update_layout(barmode="stack", height=280 * n_rows, title="Defense delay after attack start (s)",
-                      template="plotly_white")
-    return fig

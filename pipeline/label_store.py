@@ -10,7 +10,9 @@ After each save the WAL is checkpointed into the main file, so tools that look o
 
 from __future__ import annotations
 
+import os
 import sqlite3
+import stat
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -77,8 +79,18 @@ class LabelStore:
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        # The ground truth: its owner alone may read and write it (SQLite gives the WAL and
+        # shm files the database file's mode).
+        if not self.path.exists():
+            os.close(os.open(self.path, os.O_CREAT | os.O_WRONLY, 0o600))
         with self._connect() as db:
             db.executescript(_SCHEMA)
+
+    def writable_by_others(self) -> list[str]:
+        """The store's files (database, WAL) that users other than the owner may write."""
+        loose = stat.S_IWGRP | stat.S_IWOTH
+        return [str(p) for p in (self.path, Path(f"{self.path}-wal"))
+                if p.exists() and p.stat().st_mode & loose]
 
     def _connect(self) -> sqlite3.Connection:
         db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
@@ -152,23 +164,32 @@ class LabelStore:
         with self._connect() as db:
             return pd.read_sql_query(query + " ORDER BY event_id", db, params=args)
 
-    def current_labels(self, take_ids: Iterable[str] | None = None) -> pd.DataFrame:
-        """The labelled ranges as the log says now. Live ``label`` events are painted in
-        order onto each fighter's timeline: a later range replaces whatever part of earlier
-        ones it covers (that is how a split, a merge or a moved boundary is saved). Undone
-        events do not count; ``verified`` marks ranges a human confirmed as they stand."""
+    def live_events(self, take_ids: Iterable[str] | None = None) -> pd.DataFrame:
+        """The ``label`` and ``verify`` events nobody undid (undo events themselves dropped)."""
         ev = self.events()
         if take_ids is not None:
             ev = ev[ev["take_id"].isin(list(take_ids))]
         undone = set(pd.to_numeric(ev.loc[ev["op"] == "undo", "value"]).astype(int))
-        live = ev[~ev["event_id"].isin(undone)]
+        return ev[~ev["event_id"].isin(undone) & (ev["op"] != "undo")]
+
+    def current_labels(self, take_ids: Iterable[str] | None = None, *,
+                       annotator: str | None = None) -> pd.DataFrame:
+        """The labelled ranges as the log says now. Live ``label`` events are painted in
+        order onto each fighter's timeline: a later range replaces whatever part of earlier
+        ones it covers (that is how a split, a merge or a moved boundary is saved). Undone
+        events do not count; ``verified`` marks ranges a human confirmed as they stand.
+        With ``annotator``, only that person's events (what they alone say)."""
+        live = self.live_events(take_ids)
+        if annotator is not None:
+            live = live[live["annotator"] == annotator]
         rows = []
         for (take_id, fighter), g in live.groupby(["take_id", "fighter"], sort=True):
             painted: list[list] = []
             for e in g.sort_values("event_id").itertuples():
                 if e.op != "label":
                     continue
-                painted = _paint(painted, [e.start_t, e.end_t, e.value, e.annotator, e.event_id])
+                painted = paint_ranges(painted, [e.start_t, e.end_t, e.value, e.annotator,
+                                                 e.event_id])
             verified = {(v.start_t, v.end_t) for v in g.itertuples() if v.op == "verify"}
             for a, b, label, who, eid in painted:
                 rows.append((take_id, fighter, a, b, label, who, (a, b) in verified, eid))
@@ -176,8 +197,9 @@ class LabelStore:
                                            "annotator", "verified", "event_id"])
 
 
-def _paint(intervals: list[list], new: list) -> list[list]:
-    """Intervals [start, end, ...] with ``new`` laid over them (earlier parts cut away)."""
+def paint_ranges(intervals: list[list], new: list) -> list[list]:
+    """Intervals [start, end, ...] with ``new`` laid over them (earlier parts cut away): how a
+    later labelled range wins over what it covers, in the store and in the app alike."""
     a, b = new[0], new[1]
     out = []
     for iv in intervals:

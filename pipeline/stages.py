@@ -16,7 +16,7 @@ import pyarrow.parquet as pq
 
 from pipeline.actions import build_actions, segment_take
 from pipeline.features import take_features
-from pipeline.interactions import delay_figure, delay_histogram, offense_defense, take_responses
+from pipeline.interactions import delay_histogram, offense_defense, take_responses
 from pipeline.io import write_json, write_table
 from pipeline.labels import first_per_label, load_labels
 from pipeline.metrics import evaluate, interaction_quality, load_truth, load_truth_responses
@@ -28,6 +28,7 @@ from pipeline.schemas import (
     SEGMENTS_SCHEMA,
     table_from_frame,
 )
+from pipeline.timing_plots import timing_html
 
 Progress = Callable[[str], None] | None
 
@@ -138,8 +139,7 @@ def run_interactions(interim: Path, curated: Path, cfg: Mapping[str, Any],
 
     with atomic_writer(plots / "delays.csv", "w") as fh:
         hist.to_csv(fh, index=False, lineterminator="\n")
-    html = delay_figure(responses, table, float(cfg.get("plot_bin_s", 0.025))).to_html(
-        include_plotlyjs=True, full_html=True, div_id="delays")  # opens offline
+    html = timing_html(responses, table, float(cfg.get("plot_bin_s", 0.025)))  # opens offline
     with atomic_writer(plots / "delays.html", "w") as fh:
         fh.write(html)
     return responses, table

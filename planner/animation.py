@@ -13,25 +13,19 @@ import pandas as pd
 import plotly.graph_objects as go
 
 from pipeline.bvh import read_bvh
-from pipeline.skeleton import UNIT_SCALE
-
-COLOURS = {"A": "#d62728", "B": "#1f77b4"}
-
-
-def _segments(parents: np.ndarray, pos: np.ndarray) -> tuple[list, list, list]:
-    """Line coordinates of every bone at one frame (None between bones)."""
-    xs, ys, zs = [], [], []
-    for j, p in enumerate(parents):
-        if p < 0:
-            continue
-        xs += [pos[p, 0], pos[j, 0], None]
-        ys += [pos[p, 2], pos[j, 2], None]  # plotly's z is up: show the floor as x-y
-        zs += [pos[p, 1], pos[j, 1], None]
-    return xs, ys, zs
+from pipeline.skeleton import UNIT_SCALE, auto_joint_map
+from pipeline.stick_figure import (
+    FIGHTER_COLOURS,
+    bar_text,
+    bones_from_parents,
+    fighter_traces,
+    floor_traces,
+    scene_layout,
+)
 
 
-def bout_positions(folder: Path) -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
-    """fighter -> (parents, positions (F, J, 3) in metres, frame time)."""
+def bout_positions(folder: Path) -> dict[str, tuple[np.ndarray, np.ndarray, float, int]]:
+    """fighter -> (parents, positions (F, J, 3) in metres, frame time, head joint index)."""
     out = {}
     for f in ("A", "B"):
         m = read_bvh(Path(folder) / f"{f}.bvh")
@@ -39,61 +33,101 @@ def bout_positions(folder: Path) -> dict[str, tuple[np.ndarray, np.ndarray, floa
         stature = float(np.median(pos[:, :, 1].max(axis=1) - pos[:, :, 1].min(axis=1)))
         # The file's units: the one that makes the performer a person's height.
         scale = next((v for v in UNIT_SCALE.values() if 1.0 <= stature * v <= 2.4), 1.0)
-        out[f] = (m.parents, pos * scale, m.frame_time)
+        head = auto_joint_map(m.joint_names).get("head")
+        # No joint called head: the topmost joint of the first frame stands for it.
+        index = m.joint_names.index(head) if head else int(np.argmax(pos[0, :, 1]))
+        out[f] = (m.parents, pos * scale, m.frame_time, index)
     return out
 
 
-def bout_figure(folder: Path, fps: float = 15.0) -> go.Figure:
-    """The animation of the bout in ``folder`` at ``fps`` frames per second."""
+def bout_figure(folder: Path, fps: float = 15.0) -> dict:
+    """The animation of the bout in ``folder`` at ``fps`` frames per second (a plotly dict):
+    side-on to the mean line between the fighters, fixed axes, a floor, play, pause, slider."""
     data = bout_positions(folder)
     table = pd.read_parquet(Path(folder) / "bout.parquet")
     dt = data["A"][2]
     n = min(len(data["A"][1]), len(data["B"][1]))
     step = max(1, int(round(1.0 / (fps * dt))))
     idx = np.arange(0, n, step)
+    rigs = {f: (bones_from_parents(parents), head) for f, (parents, _, _, head) in data.items()}
+    roots = {f: data[f][1][idx, 0] for f in data}
     allpos = np.concatenate([data[f][1][idx] for f in data])
     lo, hi = allpos.min(axis=(0, 1)), allpos.max(axis=(0, 1))
+    half = float(max(hi[0] - lo[0], hi[2] - lo[2])) / 2 + 0.5
+    scene = scene_layout(roots["A"], roots["B"], half_width_m=half)
+    centre = ((lo + hi) / 2)[[0, 2]]
+    scene["xaxis"]["range"] = [float(centre[0] - half), float(centre[0] + half)]
+    scene["yaxis"]["range"] = [float(centre[1] - half), float(centre[1] + half)]
+    floor = floor_traces(tuple(scene["xaxis"]["range"]), tuple(scene["yaxis"]["range"]))
+    scene.pop("floor")
 
-    def traces(k: int) -> list[go.Scatter3d]:
+    def traces(k: int) -> list[dict]:
         out = []
         t = k * dt
-        for f, (parents, pos, _) in data.items():
-            xs, ys, zs = _segments(parents, pos[k])
+        for f, (_, pos, _, _) in data.items():
             now = table[(table["fighter"] == f) & (table["start_t"] <= t) & (table["end_t"] > t)]
             label = now["label"].iloc[0] if len(now) else ""
-            out.append(go.Scatter3d(x=xs, y=ys, z=zs, mode="lines",
-                                    line=dict(color=COLOURS[f], width=6), name=f"{f}: {label}"))
+            out += fighter_traces(pos[k], rigs[f][0], rigs[f][1], f, f"{f}: {label}")
         return out
 
-    frames = [go.Frame(data=traces(int(k)), name=f"{k * dt:.2f}") for k in idx]
-    fig = go.Figure(data=traces(0), frames=frames)
-    fig.update_layout(
-        scene=dict(xaxis=dict(range=[lo[0] - 0.3, hi[0] + 0.3], title="x (m)"),
-                   yaxis=dict(range=[lo[2] - 0.3, hi[2] + 0.3], title="z (m)"),
-                   zaxis=dict(range=[0, hi[1] + 0.1], title="height (m)"),
-                   aspectmode="data"),
-        height=640, title=f"bout {table['bout_id'].iloc[0]}",
-        updatemenus=[dict(type="buttons", buttons=[
-            dict(label="play", method="animate",
-                 args=[None, dict(frame=dict(duration=1000 / fps, redraw=True),
-                                  fromcurrent=True)]),
-            dict(label="pause", method="animate",
-                 args=[[None], dict(mode="immediate", frame=dict(duration=0))])])],
-        sliders=[dict(steps=[dict(method="animate", label=f.name,
-                                  args=[[f.name], dict(mode="immediate",
-                                                       frame=dict(duration=0, redraw=True))])
-                             for f in frames], currentvalue=dict(prefix="t = "))])
-    return fig
+    moving = list(range(len(floor), len(floor) + 4))
+    frames = [{"name": f"{k * dt:.2f}", "data": traces(int(k)), "traces": moving} for k in idx]
+    return {"data": floor + traces(0), "frames": frames, "layout": {
+        "scene": scene, "height": 640, "uirevision": "bout", "template": "plotly_white",
+        "title": {"text": f"bout {table['bout_id'].iloc[0]}"},
+        "margin": {"l": 0, "r": 0, "t": 40, "b": 0},
+        "legend": {"x": 0.01, "y": 0.95, "bgcolor": "rgba(255,255,255,0.7)"},
+        "updatemenus": [{"type": "buttons", "x": 0.01, "y": 0.02, "xanchor": "left",
+                         "yanchor": "bottom", "direction": "left", "buttons": [
+            {"label": "play", "method": "animate",
+             "args": [None, {"frame": {"duration": 1000 / fps, "redraw": True},
+                             "fromcurrent": True}]},
+            {"label": "pause", "method": "animate",
+             "args": [[None], {"mode": "immediate", "frame": {"duration": 0}}]}]}],
+        "sliders": [{"x": 0.15, "len": 0.85, "currentvalue": {"prefix": "t = "},
+                     "tickcolor": "rgba(0,0,0,0)", "font": {"color": "rgba(0,0,0,0)"},
+                     "steps": [{"method": "animate", "label": f["name"],
+                                "args": [[f["name"]], {"mode": "immediate",
+                                                       "frame": {"duration": 0,
+                                                                 "redraw": True}}]}
+                               for f in frames]}]}}
+
+
+# Moves the timeline's playhead as the 3-D animation plays (both figures are in the page).
+_PLAYHEAD_JS = """<script>
+const bout = document.getElementById("bout"), tl = document.getElementById("bout_timeline");
+bout.on("plotly_animatingframe", (e) => {
+  const t = parseFloat(e.name);
+  Plotly.relayout(tl, {"shapes[0].x0": t, "shapes[0].x1": t});
+});
+</script>"""
+
+
+def bout_html(folder: Path) -> str:
+    """``bout.html``: the 3-D animation above the action timeline, whose playhead follows it;
+    standalone (plotly.js inlined), fixed div ids so the same bout gives the same bytes."""
+    import plotly.graph_objects as go
+
+    table = pd.read_parquet(Path(folder) / "bout.parquet")
+    anim = go.Figure(bout_figure(folder)).to_html(include_plotlyjs=True, full_html=False,
+                                                  div_id="bout", auto_play=False)
+    tl = timeline_figure(table)
+    tl.add_shape(type="line", x0=0, x1=0, y0=-0.5, y1=1.5, line=dict(color="black", width=2))
+    timeline = tl.to_html(include_plotlyjs=False, full_html=False, div_id="bout_timeline")
+    return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>Ringside bout</title>"
+            "</head><body>" + anim + timeline + _PLAYHEAD_JS + "</body></html>")
 
 
 def timeline_figure(table: pd.DataFrame) -> go.Figure:
     """Both fighters' actions as bars on a time axis, hits marked."""
-    fig = go.Figure()
+    fig = go.Figure(layout={"template": "plotly"})  # at construction: see write_experiments
     for f in ("A", "B"):
         mine = table[table["fighter"] == f]
-        fig.add_bar(y=[f] * len(mine), x=mine["end_t"] - mine["start_t"], base=mine["start_t"],
-                    orientation="h", text=mine["label"], name=f,
-                    marker_color=[COLOURS[f] if c == "attack" else "#999999"
+        dur = mine["end_t"] - mine["start_t"]
+        fig.add_bar(y=[f] * len(mine), x=dur, base=mine["start_t"], orientation="h",
+                    text=bar_text(mine["label"].tolist(), dur, 1300 / max(table["end_t"].max(), 1)),
+                    textangle=0, textposition="inside", insidetextanchor="middle", name=f,
+                    marker_color=[FIGHTER_COLOURS[f] if c == "attack" else "#999999"
                                   for c in mine["category"]],
                     hovertext=[f"{lb} {s:.2f}-{e:.2f} s" + (" (landed)" if h is True else "")
                                for lb, s, e, h in zip(mine["label"], mine["start_t"],

@@ -50,12 +50,10 @@ def write_bout(bout: Bout, out: Path, raw: Path, curated: Path, blend_frames: in
     write_table(table_from_frame(table, BOUT_SCHEMA), out / "bout.parquet")
     write_json(bout.summary, out / "summary.json")
     if html:
-        from planner.animation import bout_figure
+        from planner.animation import bout_html
 
-        fig = bout_figure(out)
         with atomic_writer(out / "bout.html") as fh:
-            fh.write(fig.to_html(include_plotlyjs=True, full_html=True, auto_play=False,
-                                div_id="bout"))  # a fixed id: the same bout, the same bytes
+            fh.write(bout_html(out))
     return bout.summary
 
 
@@ -196,13 +194,17 @@ def _claims(t: dict[str, Any]) -> dict[str, Any]:
 
 def write_experiments(report: dict[str, Any], out: Path) -> None:
     """experiments.json and experiments.html (hits, defenses and distance per matchup)."""
+    import plotly.graph_objects as go
     from plotly.subplots import make_subplots
 
     write_json(report, Path(out) / "experiments.json")
     rows = list(report["matchups"].values())
     labels = [r["label"] for r in rows]
+    # The template is given at construction: set later, its bytes depend on plotly's default,
+    # which importing Streamlit changes.
     fig = make_subplots(rows=1, cols=3, subplot_titles=("hits per fighter", "defenses per fighter",
-                                                        "mean distance (m)"))
+                                                        "mean distance (m)"),
+                        figure=go.Figure(layout={"template": "plotly"}))
     for k, name in enumerate(("first", "second")):
         fig.add_bar(x=labels, y=[r["hits_mean"][k] for r in rows], name=f"{name} style hits",
                     row=1, col=1)

@@ -13,6 +13,17 @@ REFERENCE = SHARED / "reference"
 REAL_FILES = ["Boxing_Toes", "dataset-1_punch_normal_001", "dataset-1_kick_normal_001"]
 
 
+@pytest.fixture(autouse=True)
+def app_served_locally():
+    """AppTest runs no server: tell the app it is served on 127.0.0.1 (its single-user mode),
+    as `make app` does; tests of the exposed mode set another address themselves."""
+    from streamlit import config
+
+    config.set_option("server.address", "127.0.0.1")
+    yield
+    config.set_option("server.address", "127.0.0.1")
+
+
 @pytest.fixture(scope="session")
 def real_dir() -> Path:
     if not REAL.is_dir():

@@ -214,7 +214,17 @@ def test_bouts_view_plays_a_bout_with_its_timeline_and_summary(data, bout_dir, m
     charts = at.get("plotly_chart")
     assert len(charts) == 2
     anim = json.loads(charts[0].proto.spec)
-    assert len(anim["frames"]) > 100 and len(anim["data"]) == 2  # both fighters, animated
+    assert len(anim["frames"]) > 100  # animated
+    fighters = [t for t in anim["data"] if t.get("name", "")[:3] in ("A: ", "B: ")]
+    assert [t["line"]["color"] for t in fighters if t["mode"] == "lines"] == ["#c62828", "#1565c0"]
+    assert any(t["type"] == "mesh3d" for t in anim["data"])  # the floor
+    scene = anim["layout"]["scene"]
+    assert scene["aspectmode"] == "manual" and scene["zaxis"]["range"][0] == 0.0  # fixed axes
+    # Side-on: the camera looks across the line between the fighters, not along it.
+    eye = np.array([scene["camera"]["eye"]["x"], scene["camera"]["eye"]["y"]])
+    a, b = (np.array([t["x"][0], t["y"][0]]) for t in fighters if t["mode"] == "markers")
+    gap = (b - a) / np.linalg.norm(b - a)
+    assert abs(float(eye @ gap)) / np.linalg.norm(eye) < 0.5
     timeline = json.loads(charts[1].proto.spec)
     assert {t["name"] for t in timeline["data"]} == {"A", "B"}
 
@@ -226,3 +236,4 @@ def test_html_animation_stands_alone(bout_dir):
     assert not re.search(r"<script[^>]+src=", html)  # plotly.js is inside the file
     assert "Plotly.newPlot" in html and len(html) > 3_000_000
     assert html.count('"name":"') > 100  # one named frame per animation step
+    assert 'id="bout_timeline"' in html and "plotly_animatingframe" in html  # timeline follows

@@ -17,21 +17,27 @@ FPS = 100.0  # frame grid for comparing labelled ranges (0.01 s)
 
 
 def _on_grid(labelled: pd.DataFrame, grid: np.ndarray) -> np.ndarray:
-    """Each grid instant's label (later edits over earlier ones; '' where unlabelled)."""
+    """Each grid instant's label ('' where unlabelled), from one annotator's current ranges."""
     out = np.full(grid.size, "", dtype=object)
-    for r in labelled.sort_values("event_id").itertuples():
-        out[(grid >= r.start_t) & (grid < r.end_t)] = r.value
+    for r in labelled.itertuples():
+        out[(grid >= r.start_t) & (grid < r.end_t)] = r.label
     return out
 
 
 data = DataRoot.from_env()
 st.title("Agreement")
-events = data.store().events()
-labels = events[events["op"] == "label"]
+store = data.store()
+labels = store.live_events()  # undone edits do not count
+labels = labels[labels["op"] == "label"]
 rows = []
 for (take, fighter), g in labels.groupby(["take_id", "fighter"]):
     for a, b in itertools.combinations(sorted(g["annotator"].unique()), 2):
-        ga, gb = g[g["annotator"] == a], g[g["annotator"] == b]
+        # Each annotator's word as the store paints it (later edits over earlier ones).
+        ga = store.current_labels([take], annotator=a)
+        gb = store.current_labels([take], annotator=b)
+        ga, gb = ga[ga["fighter"] == fighter], gb[gb["fighter"] == fighter]
+        if ga.empty or gb.empty:
+            continue
         lo = max(ga["start_t"].min(), gb["start_t"].min())
         hi = min(ga["end_t"].max(), gb["end_t"].max())
         if hi <= lo:

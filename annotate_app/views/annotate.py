@@ -1,189 +1,311 @@
-"""One take: both fighters' timelines, a 3-D view at the current frame, the segment list,
-and the edits (relabel, move a boundary, split, merge, verify, accept a cluster, undo, redo)."""
+"""One take: both fighters' timelines, a 3-D view, the review list, the segment table, and the
+edits (relabel, move a boundary, split, merge, verify, accept a cluster, undo, redo).
+
+The selection (take, fighter, segment) is the centre. It changes only through callbacks
+(keys, buttons, the number box, a timeline click, a review or table row), and whenever it
+changes every edit control is reset to the selected segment's values before any widget is
+drawn: Streamlit widgets with fixed keys otherwise keep the values of the first segment shown.
+"""
 
 from __future__ import annotations
 
+from functools import partial
+from pathlib import Path
+
 import numpy as np
-import plotly.graph_objects as go
+import pandas as pd
 import streamlit as st
-import streamlit.components.v1 as components
 
 from annotate_app import data as d
+from annotate_app.figure import prebuilt
 from pipeline.label_store import Edit
+from pipeline.skeleton import CANONICAL_JOINTS
+from pipeline.stick_figure import CANONICAL_BONE_INDEX, bar_text, pose_figure
 
+WINDOW_S = 5.0  # the timeline shows this much either side of the selected segment
+PX_PER_S = 85.0  # about what 2 x WINDOW_S take on a 1400-px-wide page
+state = st.session_state
 root = d.DataRoot.from_env()
 st.title("Annotate")
 takes = root.takes()
 if not takes:
     st.info("No takes yet: run `make run` first.")
     st.stop()
-requested = st.query_params.get("take", takes[0])
-try:
-    default = root.check_take(requested)
-except d.UnknownTake as exc:
-    st.error(str(exc))
-    default = takes[0]
-take = root.check_take(st.selectbox("Take", takes, index=takes.index(default), key="take"))
+
+
+@st.cache_data(max_entries=4, show_spinner=False)
+def _poses(path: str, mtime: float) -> tuple[dict[str, np.ndarray], float]:
+    return d.poses(pd.read_parquet(path))
+
+
+@st.cache_data(max_entries=2, show_spinner=False)
+def _table(path: str, mtime: float) -> pd.DataFrame:
+    return pd.read_parquet(path) if Path(path).exists() else pd.DataFrame()
+
+
+def _mtime(path: Path) -> float:
+    return path.stat().st_mtime if path.exists() else 0.0
+
+
+# ---- the take: from the URL on arrival, then from the box
+if "take" not in state:
+    asked = st.query_params.get("take", state.get("_take", takes[0]))
+    try:
+        state["take"] = root.check_take(asked)
+    except d.UnknownTake as exc:
+        st.error(str(exc))
+        state["take"] = takes[0]
+if state["take"] not in takes:
+    state["take"] = takes[0]
+take = root.check_take(state["take"])
+state["_take"] = take
 st.query_params["take"] = take
 store = root.store()
-actions = root.actions()
+actions_path = root.curated / "actions.parquet"
+actions = _table(str(actions_path), _mtime(actions_path))
+seeds_path = root.labels_dir / "seed_labels.parquet"
+seeds = _table(str(seeds_path), _mtime(seeds_path))
 taxonomy = root.taxonomy()
-frames = root.frames(take)
-fps = 1.0 / float(np.median(np.diff(frames[frames["fighter"] == "A"]["t"])))
-n_frames = int(frames["frame"].max()) + 1
+frames_path = root.frames_dir / f"{take}.parquet"
+positions, fps = _poses(str(frames_path), _mtime(frames_path))
+n_frames = min(len(positions["A"]), len(positions["B"]))
 rev_key = f"rev_{take}"
-st.session_state.setdefault(rev_key, store.revision(take))
-st.session_state.setdefault("undo", [])
-st.session_state.setdefault("redo", [])
-lines = {f: d.timeline(actions, store, take, f, taxonomy) for f in ("A", "B")}
+state.setdefault(rev_key, store.revision(take))
+undo_stack = state.setdefault(f"undo_{take}", [])
+redo_stack = state.setdefault(f"redo_{take}", [])
+lines = {f: d.timeline(actions, store, take, f, taxonomy, seeds) for f in ("A", "B")}
+
+
+# ---- the selection and the callbacks that change it
+def _select(fighter: str, segment: int) -> None:
+    state["fighter"] = fighter
+    state["segment"] = int(segment)
+
+
+def _step(delta: int) -> None:
+    tl = lines[state.get("fighter", "A")]
+    _select(state.get("fighter", "A"), int(np.clip(int(state.get("segment", 0)) + delta, 0,
+                                                   len(tl) - 1)))
+
+
+def _on_take() -> None:
+    state.pop("segment", None)  # the new take's first proposal to review
+    state.pop("_synced", None)
+
+
+def _on_fighter() -> None:
+    """Keep the time: the other fighter's segment under the current frame."""
+    tl = lines[state["fighter"]]
+    t = int(state.get("frame", 0)) / fps
+    under = np.flatnonzero((tl["start_t"] <= t) & (t < tl["end_t"]).to_numpy())
+    state["segment"] = int(under[0]) if len(under) else 0
+
+
+def _on_timeline_click() -> None:
+    points = (state.get("timeline") or {}).get("selection", {}).get("points", [])
+    custom = [p.get("customdata") for p in points if p.get("customdata")]
+    if custom:
+        _select(str(custom[0][1]), int(custom[0][0]))
+
+
+def _on_row(key: str, segments: list[int]) -> None:
+    rows = (state.get(key) or {}).get("selection", {}).get("rows", [])
+    if rows and rows[0] < len(segments):
+        _select(state.get("fighter", "A"), segments[rows[0]])
+
+
+state.setdefault("fighter", "A")
+fighter = state["fighter"]
+tl = lines[fighter]
+review = tl[~tl["label_source"].isin(["human", "seed"])].sort_values("confidence").head(8)
+if "segment" not in state:
+    state["segment"] = state.get("_segment", int(review["segment"].iloc[0]) if len(review)
+                                 else 0)
+state["segment"] = int(np.clip(int(state["segment"]), 0, len(tl) - 1))
+k = int(state["segment"])
+state["_segment"] = k
+seg = tl.iloc[k]
+start_frame = int(np.clip(round(float(seg["start_t"]) * fps), 0, n_frames - 1))
+end_frame = int(np.clip(round(float(seg["end_t"]) * fps), start_frame + 1, n_frames))
+names = sorted(set(taxonomy) | set(lines["A"]["label"]) | set(lines["B"]["label"]))
+
+# Reset every edit control to the selected segment (before any widget is drawn).
+identity = (take, fighter, k, float(seg["start_t"]), float(seg["end_t"]), str(seg["label"]))
+if state.get("_synced") != identity:
+    selection_moved = state.get("_synced", (None,) * 3)[:3] != identity[:3]
+    state["label_choice"] = str(seg["label"])
+    state["label_new"] = ""
+    state["new_start"] = round(float(seg["start_t"]), 3)
+    if selection_moved or "frame" not in state:
+        state["frame"] = start_frame
+    state["_synced"] = identity
+state["frame"] = int(np.clip(int(state.get("frame", start_frame)), 0, n_frames - 1))
+frame = int(state["frame"])
 
 
 def save(edits: list[Edit], *, record: bool = True) -> None:
-    result = store.save(edits, annotator=st.session_state["annotator"],
-                        base_revision=st.session_state[rev_key])
+    result = store.save(edits, annotator=state["annotator"], base_revision=state[rev_key])
     first = result.revision - len(edits) + 1
     if result.conflict:
         others = store.events(take)
         others = others[others["event_id"].isin(result.others)]
-        st.session_state["conflict"] = (
+        state["conflict"] = (
             f"Someone else saved on this take since you loaded it ({len(others)} edit(s) by "
             f"{', '.join(sorted(set(others['annotator'])))}); both edits are kept.")
-    st.session_state[rev_key] = result.revision
+    state[rev_key] = result.revision
     if record:
-        st.session_state["undo"].append((edits, list(range(first, result.revision + 1))))
-        st.session_state["redo"].clear()
+        undo_stack.append((edits, list(range(first, result.revision + 1))))
+        redo_stack.clear()
 
 
-if msg := st.session_state.pop("conflict", None):
+if msg := state.pop("conflict", None):
     st.warning(msg)
+if msg := state.pop("notice", None):
+    st.info(msg)
 
-# ---- timelines (click a segment to jump there)
-fig = go.Figure()
-for row, f in enumerate(("A", "B")):
-    tl = lines[f]
-    for cat, g in tl.groupby("category"):
-        fig.add_trace(go.Bar(
-            y=[f"fighter {f}"] * len(g), x=g["end_t"] - g["start_t"], base=g["start_t"],
-            orientation="h", marker_color=d.CATEGORY_COLOURS.get(cat, "#777"), name=cat,
-            text=g["label"], textposition="inside", insidetextanchor="middle",
-            customdata=np.column_stack([g["segment"], np.full(len(g), f)]),
-            hovertemplate="%{text}<br>%{base:.2f}-%{x:.2f} s<extra></extra>",
-            legendgroup=cat, showlegend=row == 0))
-frame = int(st.session_state.get("frame", 0))
-fig.add_vline(x=frame / fps, line_color="black")
-fig.update_layout(barmode="overlay", height=230, margin=dict(l=10, r=10, t=10, b=30),
-                  xaxis_title="time (s)")
-event = st.plotly_chart(fig, key="timeline", on_select="rerun", selection_mode="points")
-if event and event.get("selection", {}).get("points"):
-    point = event["selection"]["points"][0]
-    seg_id, f_sel = int(point["customdata"][0]), str(point["customdata"][1])
-    st.session_state["fighter"] = f_sel
-    st.session_state["segment"] = seg_id
-    st.session_state["frame"] = int(lines[f_sel].iloc[seg_id]["start_t"] * fps)
 
-left, right = st.columns([3, 2])
+# ---- timelines: +-5 s around the selection, the whole take in the range slider
+def timeline_figure() -> dict:
+    traces = []
+    for row, f in ((1, "A"), (0, "B")):
+        g = lines[f]
+        for cat, part in g.groupby("category", sort=True):
+            traces.append({
+                "type": "bar", "orientation": "h", "y": [row] * len(part),
+                "x": (part["end_t"] - part["start_t"]).round(3).tolist(),
+                "base": part["start_t"].round(3).tolist(), "width": 0.8,
+                "marker": {"color": d.CATEGORY_COLOURS.get(cat, "#777"),
+                           "line": {"color": "white", "width": 1}},
+                "name": cat, "legendgroup": cat, "showlegend": row == 1,
+                "text": bar_text(part["label"].tolist(), part["end_t"] - part["start_t"],
+                                 PX_PER_S),
+                "hovertext": part["label"].tolist(), "textposition": "inside",
+                "insidetextanchor": "middle", "textangle": 0,
+                "textfont": {"size": 11, "color": "white"},
+                "customdata": [[int(s), f] for s in part["segment"]],
+                "hovertemplate": "%{hovertext}<br>%{base:.2f} s, %{x:.2f} s long<extra></extra>",
+                "selected": {"marker": {"opacity": 1}}, "unselected": {"marker": {"opacity": 1}},
+            })
+    row = 1 if fighter == "A" else 0
+    t_end = float(max(lines["A"]["end_t"].max(), lines["B"]["end_t"].max()))
+    centre = (float(seg["start_t"]) + float(seg["end_t"])) / 2
+    lo = float(np.clip(centre - WINDOW_S, 0, max(t_end - 2 * WINDOW_S, 0)))
+    shapes = [
+        {"type": "rect", "x0": float(seg["start_t"]), "x1": float(seg["end_t"]),
+         "y0": row - 0.48, "y1": row + 0.48, "line": {"color": "#111", "width": 3},
+         "fillcolor": "rgba(255, 235, 59, 0.35)", "layer": "above"},
+        {"type": "line", "x0": frame / fps, "x1": frame / fps, "y0": -0.5, "y1": 1.5,
+         "line": {"color": "black", "width": 2, "dash": "dot"}},
+    ]
+    return {"data": traces, "layout": {
+        "barmode": "overlay", "height": 250, "margin": {"l": 10, "r": 10, "t": 30, "b": 10},
+        "shapes": shapes, "dragmode": "pan",
+        "uirevision": f"{take}/{fighter}/{k}", "clickmode": "event+select",
+        "legend": {"orientation": "h", "x": 0, "y": 1.02, "yanchor": "bottom"},
+        "yaxis": {"tickvals": [0, 1], "ticktext": ["B", "A"], "range": [-0.5, 1.5],
+                  "fixedrange": True},
+        "xaxis": {"range": [lo, min(lo + 2 * WINDOW_S, t_end)], "title": "time (s)",
+                  "rangeslider": {"visible": True, "thickness": 0.12}}}}
+
+
+st.plotly_chart(prebuilt(timeline_figure()), key="timeline", on_select=_on_timeline_click,
+                selection_mode="points", config={"displayModeBar": False})
+
+left, right = st.columns([5, 4])
 with right:
-    frame = st.slider("Frame", 0, n_frames - 1, key="frame")
-    bones = [("pelvis", "spine"), ("spine", "chest"), ("chest", "neck"), ("neck", "head"),
-             ("chest", "l_shoulder"), ("l_shoulder", "l_elbow"), ("l_elbow", "l_wrist"),
-             ("chest", "r_shoulder"), ("r_shoulder", "r_elbow"), ("r_elbow", "r_wrist"),
-             ("pelvis", "l_hip"), ("l_hip", "l_knee"), ("l_knee", "l_ankle"), ("l_ankle", "l_toe"),
-             ("pelvis", "r_hip"), ("r_hip", "r_knee"), ("r_knee", "r_ankle"), ("r_ankle", "r_toe")]
-
-    def sticks(k: int) -> list:
-        pose = frames[frames["frame"] == k]
-        traces = []
-        for f, colour in (("A", "#d62728"), ("B", "#1f77b4")):
-            p = pose[pose["fighter"] == f].iloc[0]
-            xs, ys, zs = [], [], []
-            for a, b in bones:
-                xs += [p[f"{a}_x"], p[f"{b}_x"], None]
-                ys += [p[f"{a}_z"], p[f"{b}_z"], None]
-                zs += [p[f"{a}_y"], p[f"{b}_y"], None]
-            traces.append(go.Scatter3d(x=xs, y=ys, z=zs, mode="lines", name=f"fighter {f}",
-                                       line=dict(color=colour, width=6)))
-        return traces
-
-    # Play runs in the browser: the next 2 s as animation frames, at about 15 per second.
-    step = max(1, int(round(fps / 15)))
-    ahead = range(frame, min(n_frames, frame + int(2 * fps)), step)
-    view = go.Figure(data=sticks(frame),
-                     frames=[go.Frame(data=sticks(k), name=str(k)) for k in ahead])
-    view.update_layout(
-        height=380, margin=dict(l=0, r=0, t=0, b=0),
-        scene=dict(aspectmode="data", zaxis_title="up"),
-        updatemenus=[dict(type="buttons", showactive=False, x=0.02, y=0.02, buttons=[dict(
-            label="Play 2 s", method="animate",
-            args=[None, {"frame": {"duration": 1000 / 15, "redraw": True},
-                         "fromcurrent": True}])])])
-    st.plotly_chart(view, key="pose")
+    st.slider("Frame", 0, n_frames - 1, key="frame",
+              help=f"{fps:g} fps; selecting a segment moves here to its start")
+    step = max(1, int(round(fps / 15)))  # the loop plays at about 15 frames per second
+    figure = pose_figure(
+        {f: positions[f] for f in ("A", "B")}, {f: CANONICAL_BONE_INDEX for f in ("A", "B")},
+        {f: CANONICAL_JOINTS.index("head") for f in ("A", "B")}, current=frame,
+        loop=range(start_frame, end_frame, step), fps=fps / step, uirevision=take)
+    st.plotly_chart(prebuilt(figure), key="pose")
+    st.caption(f"Frame {frame} · {frame / fps:.2f} s · ▶ loops the selected segment "
+               f"({seg['start_t']:.2f}-{seg['end_t']:.2f} s); drag to turn the camera, it stays.")
 
 with left:
-    fighter = st.radio("Fighter", ["A", "B"], horizontal=True, key="fighter")
-    tl = lines[fighter]
-    review = tl[tl["label_source"] != "human"].sort_values("confidence").head(8)
-    st.caption("Review next (least confident proposals first)")
-    st.dataframe(review[["segment", "start_t", "end_t", "label", "confidence"]], hide_index=True,
-                 key="review")
-    st.session_state.setdefault("segment", int(review["segment"].iloc[0]) if len(review) else 0)
-    st.session_state["segment"] = min(int(st.session_state["segment"]), len(tl) - 1)
-    n1, n2, _ = st.columns([1, 1, 4])
-    if n1.button("Previous (k)", key="prev_seg"):
-        st.session_state["segment"] = max(0, int(st.session_state["segment"]) - 1)
-    if n2.button("Next (j)", key="next_seg"):
-        st.session_state["segment"] = min(len(tl) - 1, int(st.session_state["segment"]) + 1)
-    k = st.number_input("Segment", 0, len(tl) - 1, key="segment", step=1)
-    seg = tl.iloc[int(k)]
-    st.write(f"**{seg['label']}** ({seg['category']}, {seg['label_source']}, confidence "
-             f"{seg['confidence']:.2f}) from {seg['start_t']:.2f} to {seg['end_t']:.2f} s")
-    names = sorted(set(taxonomy) | set(tl["label"]))
+    c_take, c_fighter = st.columns([2, 1])
+    c_take.selectbox("Take", takes, key="take", on_change=_on_take)
+    c_fighter.radio("Fighter", ["A", "B"], horizontal=True, key="fighter", on_change=_on_fighter)
+    n1, n2, n3 = st.columns([1, 1, 2])
+    n1.button("Previous (k)", key="prev_seg", on_click=_step, args=(-1,), width="stretch")
+    n2.button("Next (j)", key="next_seg", on_click=_step, args=(1,), width="stretch")
+    n3.number_input("Segment", 0, len(tl) - 1, key="segment", step=1)
+    verified = " · verified" if seg["verified"] else ""
+    by = f" by {seg['annotator']}" if isinstance(seg["annotator"], str) else ""
+    st.markdown(f"**{seg['label']}** ({seg['category']}, {seg['label_source']}{by}, confidence "
+                f"{seg['confidence']:.2f}{verified}) from **{seg['start_t']:.2f}** to "
+                f"**{seg['end_t']:.2f} s**, cluster {int(seg['cluster_id'])}")
     c1, c2 = st.columns(2)
-    choice = c1.selectbox("Label", names, index=names.index(seg["label"]) if seg["label"] in names
-                          else 0, key="label_choice")
-    typed = c2.text_input("or a new label", key="label_new")
-    b = st.columns(4)
+    c1.selectbox("Label", names, key="label_choice")
+    c2.text_input("or a new label", key="label_new")
+    b = st.columns([1, 1, 1.2, 1.4])
+    chosen = (state["label_new"] or "").strip() or state["label_choice"]
     try:
-        if b[0].button("Relabel", key="relabel"):
-            save(d.relabel(seg, take, fighter, typed or choice))
+        if b[0].button("Relabel", key="relabel", width="stretch"):
+            if chosen == seg["label"]:
+                state["notice"] = (f"'{chosen}' is already this segment's label: nothing "
+                                   f"saved (Verify confirms it as it stands).")
+            else:
+                save(d.relabel(seg, take, fighter, chosen))
             st.rerun()
-        if b[1].button("Verify (a)", key="verify"):
+        if b[1].button("Verify (a)", key="verify", width="stretch"):
             save(d.verify(seg, take, fighter))
             st.rerun()
-        if b[2].button("Split at frame", key="split"):
+        if b[2].button("Split at frame", key="split", width="stretch"):
             save(d.split(seg, take, fighter, frame / fps))
             st.rerun()
-        if b[3].button("Merge with next", key="merge"):
-            save(d.merge_next(tl, int(k), take, fighter))
+        if b[3].button("Merge with next", key="merge", width="stretch"):
+            save(d.merge_next(tl, k, take, fighter))
             st.rerun()
         m1, m2 = st.columns(2)
-        new_start = m1.number_input("New start (s)", value=float(seg["start_t"]), step=1 / fps,
-                                    format="%.3f", key="new_start")
-        if m2.button("Move start", key="move"):
-            save(d.move_start(tl, int(k), float(new_start), take, fighter))
+        m1.number_input("New start (s)", step=round(1 / fps, 4), format="%.3f", key="new_start")
+        if m2.button("Move start", key="move", width="stretch"):
+            save(d.move_start(tl, k, float(state["new_start"]), take, fighter))
             st.rerun()
         if seg["cluster_id"] >= 0 and st.button(
-                f"Accept '{choice}' for all of cluster {int(seg['cluster_id'])} in this take",
+                f"Accept '{chosen}' for all of cluster {int(seg['cluster_id'])} in this take",
                 key="accept_cluster"):
-            save(d.accept_cluster(actions, int(seg["cluster_id"]), choice, take))
+            save(d.accept_cluster(actions, int(seg["cluster_id"]), chosen, take))
             st.rerun()
     except ValueError as exc:
         st.error(str(exc))
     u1, u2 = st.columns(2)
-    if u1.button("Undo (u)", key="undo_btn", disabled=not st.session_state["undo"]):
-        edits, ids = st.session_state["undo"].pop()
-        save([Edit(take, e.fighter, e.start_t, e.end_t, "undo", str(i))
+    if u1.button("Undo (u)", key="undo_btn", disabled=not undo_stack, width="stretch"):
+        edits, ids = undo_stack.pop()
+        save([Edit(e.take_id, e.fighter, e.start_t, e.end_t, "undo", str(i))
               for e, i in zip(edits, ids, strict=True)], record=False)
-        st.session_state["redo"].append(edits)
+        redo_stack.append(edits)
         st.rerun()
-    if u2.button("Redo", key="redo_btn", disabled=not st.session_state["redo"]):
-        edits = st.session_state["redo"].pop()
-        save(edits)
+    if u2.button("Redo", key="redo_btn", disabled=not redo_stack, width="stretch"):
+        save(redo_stack.pop())
         st.rerun()
-    st.dataframe(tl, hide_index=True, key="segments", height=260)
+
+two_decimals = {c: st.column_config.NumberColumn(format="%.2f")
+                for c in ("start_t", "end_t", "confidence")}
+r1, r2 = st.columns([2, 3])
+with r1:
+    st.caption("Review next: least confident proposals first (click a row)")
+    st.dataframe(review[["segment", "start_t", "end_t", "label", "confidence"]],
+                 hide_index=True, key="review", selection_mode="single-row",
+                 on_select=partial(_on_row, "review", review["segment"].tolist()),
+                 column_config=two_decimals,
+                 width="stretch")
+with r2:
+    lo = max(0, k - 6)
+    near = tl.iloc[lo:lo + 13].drop(columns=["cluster_id"])
+    st.caption(f"Segments {lo}-{lo + len(near) - 1} of {len(tl)} (the selected one "
+               f"highlighted; click a row)")
+    styled = near.style.apply(lambda r: ["background-color: #fff3b0; font-weight: bold"
+                                         if r["segment"] == k else "" for _ in r], axis=1)
+    st.dataframe(styled, hide_index=True, key="segments", selection_mode="single-row",
+                 on_select=partial(_on_row, "segments", near["segment"].tolist()),
+                 column_config=two_decimals, width="stretch")
 
 # Keyboard: j/k next/previous segment, a accept (verify), u undo. Streamlit has no key
 # bindings, so a tiny script in the page clicks the buttons (ignored while typing).
-components.html("""<script>
+st.iframe("""<script>
 const doc = window.parent.document;
 if (!doc.ringsideKeys) {
   doc.ringsideKeys = true;
@@ -197,4 +319,4 @@ if (!doc.ringsideKeys) {
     if (button && !button.disabled) { button.click(); e.preventDefault(); }
   });
 }
-</script>""", height=0)
+</script>""", height=1)

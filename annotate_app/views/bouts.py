@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pandas as pd
 import streamlit as st
 
 from annotate_app.data import DataRoot
+from annotate_app.figure import prebuilt
 from planner.animation import bout_figure, timeline_figure
 
 data = DataRoot.from_env()
@@ -36,11 +38,12 @@ st.caption(f"A: **{styles.get('A', '?')}** · B: **{styles.get('B', '?')}** · "
 
 
 @st.cache_data(show_spinner="building the animation")
-def _figure(path: str, mtime: float):  # type: ignore[no-untyped-def]
-    return bout_figure(folder)
+def _figure(path: str, mtime: float) -> dict:
+    return bout_figure(Path(path))
 
 
-st.plotly_chart(_figure(str(folder), (folder / "A.bvh").stat().st_mtime), key="bout_3d")
+st.plotly_chart(prebuilt(_figure(str(folder), (folder / "A.bvh").stat().st_mtime)),
+                key="bout_3d")
 table = pd.read_parquet(folder / "bout.parquet")
 st.plotly_chart(timeline_figure(table), key="bout_timeline")
 with st.expander("Actions"):

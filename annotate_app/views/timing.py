@@ -1,11 +1,21 @@
-"""The offense/defense table and, per attack, defense delays stacked by defense."""
+"""For analysts: the offense/defense table (every row, sortable, human units), delay histograms
+with one bin width and x range, hit against avoided by delay, and unanswered attacks."""
 
 from __future__ import annotations
 
 import streamlit as st
 
 from annotate_app.data import DataRoot
-from pipeline.interactions import delay_figure, offense_defense
+from pipeline.interactions import offense_defense
+from pipeline.timing_plots import timing_figures
+
+COLUMNS = {"attack_label": "attack", "defense_label": "answer", "count": "times",
+           "share": "share", "success_rate": "avoided", "delay_p10_s": "delay p10",
+           "delay_median_s": "delay median", "delay_p90_s": "delay p90",
+           "best_delay_from_s": "best from", "best_delay_to_s": "best to",
+           "best_delay_success_rate": "best avoided"}
+SECONDS = ["delay p10", "delay median", "delay p90", "best from", "best to"]
+PERCENT = ["share", "avoided", "best avoided"]
 
 data = DataRoot.from_env()
 st.title("Timing")
@@ -13,6 +23,7 @@ responses = data.table("responses")
 if responses.empty:
     st.info("No responses yet: run `make run` (or Rebuild).")
     st.stop()
+cfg = data.params().get("interactions", {})
 takes = ["all"] + sorted(responses["take_id"].unique())
 c1, c2 = st.columns(2)
 take = c1.selectbox("Take", takes, key="timing_take")
@@ -22,8 +33,17 @@ if take != "all":
     r = r[r["take_id"] == data.check_take(take)]
 if fighter != "both":
     r = r[r["defender"] == fighter]
-table = offense_defense(r, {})
-st.dataframe(table, hide_index=True, key="od_table")
+table = offense_defense(r, cfg)
+shown = table.rename(columns=COLUMNS)
+shown["answer"] = shown["answer"].replace({"none": "(no answer)"})
+styled = shown.style.format({c: "{:.2f} s" for c in SECONDS} | {c: "{:.0%}" for c in PERCENT},
+                            na_rep="–")
+st.caption(f"{len(r)} attacks, {int(r['defense_label'].notna().sum())} answered · click a column "
+           f"header to sort · 'avoided' is the share of the attacks answered this way that did "
+           f"not land")
+st.dataframe(styled, hide_index=True, key="od_table", width="stretch",
+             height=min(38 + 35 * len(shown), 1400))
 st.download_button("Download as CSV", table.to_csv(index=False), "offense_defense.csv",
                    "text/csv", key="download")
-st.plotly_chart(delay_figure(r, table), key="delays")
+for i, fig in enumerate(timing_figures(r, table, float(cfg.get("plot_bin_s", 0.025)))):
+    st.plotly_chart(fig, key=f"timing_{i}")
