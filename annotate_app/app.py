@@ -33,15 +33,25 @@ pages = [
     st.Page(str(here / "bouts.py"), title="Bouts", url_path="bouts"),
     st.Page(str(here / "rebuild.py"), title="Rebuild", url_path="rebuild"),
 ]
-signed_in = bool(st.session_state.get("annotator"))
-# Navigation first, whoever is asking: a deep link (/annotate?take=...) keeps its page.
-page = st.navigation(pages, position="sidebar" if signed_in else "hidden")
+
+
+def _name_from_url() -> None:
+    """Local mode: the name kept in the URL (``?annotator=``) by an earlier visit."""
+    try:
+        st.session_state["annotator"] = clean_label(st.query_params.get("annotator", ""))
+    except LabelStoreError:
+        pass
+
 
 try:
     users = check_serving(address)
 except AccessError as exc:
     st.error(str(exc))
     st.stop()
+if users is None and not st.session_state.get("annotator"):
+    _name_from_url()
+# Navigation before any prompt: a deep link (/annotate?take=...) keeps its page.
+page = st.navigation(pages, position="sidebar" if st.session_state.get("annotator") else "hidden")
 
 if users is not None:
     st.warning(f"This app is served to the network ({address or 'every interface'}): "
@@ -50,13 +60,6 @@ if users is not None:
 
 def _sign_in_local() -> None:
     """Local single-user mode: a name, kept in the URL so a reload keeps it."""
-    asked = st.query_params.get("annotator", "")
-    if asked:
-        try:
-            st.session_state["annotator"] = clean_label(asked)
-            return
-        except LabelStoreError:
-            pass
     st.title("Ringside")
     name = st.text_input("Your name (recorded on every edit you save)", key="name_input")
     if st.button("Start", key="start"):

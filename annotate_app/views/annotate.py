@@ -9,6 +9,7 @@ drawn: Streamlit widgets with fixed keys otherwise keep the values of the first 
 
 from __future__ import annotations
 
+import json
 from functools import partial
 from pathlib import Path
 
@@ -101,8 +102,8 @@ def _on_fighter() -> None:
     state["segment"] = int(under[0]) if len(under) else 0
 
 
-def _on_timeline_click() -> None:
-    points = (state.get("timeline") or {}).get("selection", {}).get("points", [])
+def _on_timeline_click(key: str) -> None:
+    points = (state.get(key) or {}).get("selection", {}).get("points", [])
     custom = [p.get("customdata") for p in points if p.get("customdata")]
     if custom:
         _select(str(custom[0][1]), int(custom[0][0]))
@@ -208,8 +209,11 @@ def timeline_figure() -> dict:
                   "rangeslider": {"visible": True, "thickness": 0.12}}}}
 
 
-st.plotly_chart(prebuilt(timeline_figure()), key="timeline", on_select=_on_timeline_click,
-                selection_mode="points", config={"displayModeBar": False})
+# A new chart per selection: a chart keeps its last click and would replay it on redraw.
+timeline_key = f"timeline_{take}_{fighter}_{k}"
+st.plotly_chart(prebuilt(timeline_figure()), key=timeline_key, selection_mode="points",
+                on_select=partial(_on_timeline_click, timeline_key),
+                config={"displayModeBar": False})
 
 left, right = st.columns([5, 4])
 with right:
@@ -304,19 +308,45 @@ with r2:
                  column_config=two_decimals, width="stretch")
 
 # Keyboard: j/k next/previous segment, a accept (verify), u undo. Streamlit has no key
-# bindings, so a tiny script in the page clicks the buttons (ignored while typing).
-st.iframe("""<script>
-const doc = window.parent.document;
-if (!doc.ringsideKeys) {
-  doc.ringsideKeys = true;
+# bindings, so a tiny script clicks the buttons (ignored while typing). It is moved into the
+# page itself: Streamlit may replace this iframe on a rerun, and code left in a detached
+# iframe stops answering. Keys pressed while the app is still answering the last one wait
+# their turn: Streamlit merges two clicks of one button that arrive during a rerun into one.
+KEYS_JS = """
+(() => {
   const names = {j: "Next (j)", k: "Previous (k)", a: "Verify (a)", u: "Undo (u)"};
-  doc.addEventListener("keydown", (e) => {
+  const queue = [];
+  let sentAt = 0, sawRun = true;  // after a click: wait for its rerun to start and to end
+  const running = () => {
+    const app = document.querySelector('[data-testid="stApp"]');
+    return app && app.getAttribute("data-test-script-state") === "running";
+  };
+  const pump = () => {
+    if (running()) { sawRun = true; return; }
+    if (!queue.length || (!sawRun && Date.now() - sentAt < 2000)) return;
+    const name = queue.shift();
+    const button = [...document.querySelectorAll("button")].find(
+      (b) => b.innerText.trim() === name);
+    if (button && !button.disabled) { button.click(); sentAt = Date.now(); sawRun = false; }
+  };
+  setInterval(pump, 40);
+  document.addEventListener("keydown", (e) => {
     const tag = (e.target.tagName || "").toLowerCase();
     if (tag === "input" || tag === "textarea" || e.ctrlKey || e.metaKey || e.altKey) return;
     const name = names[e.key];
     if (!name) return;
-    const button = [...doc.querySelectorAll("button")].find((b) => b.innerText.trim() === name);
-    if (button && !button.disabled) { button.click(); e.preventDefault(); }
+    queue.push(name);
+    e.preventDefault();
+    pump();
   });
-}
+})();
+"""
+st.iframe(f"""<script>
+const doc = window.parent.document;
+if (!doc.getElementById("ringside-keys")) {{
+  const script = doc.createElement("script");
+  script.id = "ringside-keys";
+  script.textContent = {json.dumps(KEYS_JS)};
+  doc.head.appendChild(script);
+}}
 </script>""", height=1)
