@@ -20,6 +20,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from bench.app import bench_app
 from bench.fixtures import SHARED_REAL, long_boxing_file
 from bench.planner import bench_bouts, bench_planner
 from pipeline.bvh import BVHWarning, read_bvh
@@ -209,41 +210,6 @@ def bench_pipeline() -> dict:
     return out
 
 
-def bench_app(runs: int) -> dict:
-    """The Annotate view of a 90-s default take (AppTest, server side), and one save."""
-    from streamlit.testing.v1 import AppTest
-
-    from pipeline.label_store import Edit, LabelStore
-
-    root = Path(__file__).resolve().parents[1]
-    data = root / "data"
-    if not (data / "curated" / "actions.parquet").exists():
-        return {"note": "run `make run` first: the app bench needs the default data"}
-    os.environ["RINGSIDE_DATA"] = str(data)
-
-    def render() -> None:
-        at = AppTest.from_file(str(root / "annotate_app" / "app.py"), default_timeout=60)
-        at.session_state["annotator"] = "bench"
-        at.run()
-        at.switch_page("views/annotate.py").run()
-        assert not at.exception, at.exception
-
-    render()  # warm imports
-    t_render, _ = median_time(render, runs)
-    with tempfile.TemporaryDirectory() as tmp:
-        store = LabelStore(Path(tmp) / "labels.sqlite")
-        k = iter(range(10_000))
-
-        def save() -> None:
-            i = next(k)
-            store.save([Edit("synth_000", "A", i * 0.5, i * 0.5 + 0.4, "label", "jab")],
-                       annotator="bench", base_revision=store.revision("synth_000"))
-
-        t_save, _ = median_time(save, 5 * runs)
-    return {"annotate_view_s": round(t_render, 3), "annotate_goal_s": 2.0,
-            "save_ms": round(1000 * t_save, 2), "save_goal_ms": 100.0}
-
-
 def main() -> None:
     runs = int(os.environ.get("BENCH_RUNS", "7"))
     results: dict = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0]},
@@ -256,8 +222,8 @@ def main() -> None:
         results["actions"] = bench_actions(3)
     with console.status("dvc repro of the default data, stage by stage"):
         results["pipeline"] = bench_pipeline()
-    with console.status("annotation app: Annotate view and a save"):
-        results["app"] = bench_app(5)
+    with console.status("annotation app: j presses and frame steps (AppTest and a browser)"):
+        results["app"] = bench_app(Path(__file__).resolve().parents[1] / "data", 9)
     with console.status("planner: decisions at 3 s, alpha-beta against minimax at 1 s and 2 s"):
         results["planner"] = bench_planner(5, CURATED)
     with console.status("bouts: a 60-s long-versus-long bout, a matchup of 20 bouts"):

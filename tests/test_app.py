@@ -251,11 +251,14 @@ def test_timing_view_filters_and_downloads(fresh):
     all_rows = at.dataframe[0].value
     assert {"attack", "answer", "share", "avoided", "delay median"} <= set(all_rows.columns)
     responses = pd.read_parquet(fresh / "curated" / "responses.parquet")
-    assert all_rows["times"].sum() == len(responses)  # every row there, unanswered too
+    nobody = at.dataframe[1].value
+    assert all_rows["times"].sum() + nobody["times"].sum() == len(responses)  # every attack
+    assert not all_rows.isna().any().any()  # no empty cells
+    assert all_rows["times"].sum() == responses["defense_label"].notna().sum()
     assert len(at.get("plotly_chart")) == 3  # by attack, hit/avoided by defense, unanswered
     at.selectbox(key="timing_fighter").set_value("A").run()
-    only_a = at.dataframe[0].value
-    assert only_a["times"].sum() == (responses["defender"] == "A").sum()
+    only_a = at.dataframe[0].value["times"].sum() + at.dataframe[1].value["times"].sum()
+    assert only_a == (responses["defender"] == "A").sum()
 
 
 def test_agreement_view(fresh):

@@ -81,6 +81,16 @@ def _browser(pw):
     return pw.chromium.launch(executable_path=CHROMIUM, args=BROWSER_ARGS)
 
 
+def _settle(page, quiet_ms: int = 600) -> None:
+    """Wait until the app has finished its reruns (no run for ``quiet_ms``)."""
+    page.wait_for_function("""(quiet) => {
+        const app = document.querySelector('[data-testid="stApp"]');
+        const now = Date.now();
+        if (app.getAttribute("data-test-script-state") === "running") window._busyAt = now;
+        return now - (window._busyAt || 0) > quiet;
+    }""", arg=quiet_ms, polling=100, timeout=60_000)
+
+
 def _store(d: Path) -> LabelStore:
     return LabelStore(d / "labels" / "labels.sqlite")
 
@@ -152,7 +162,13 @@ def test_edits_act_on_the_selected_segment_whatever_the_route(server):
         chart = page.locator(".js-plotly-plot").first
         plot = chart.locator(".nsewdrag").first.bounding_box()
         page.mouse.click(plot["x"] + plot["width"] * 0.7, plot["y"] + plot["height"] * 0.75)
-        expect(page.get_by_role("radio", name="B")).to_be_checked(timeout=15000)
+        # The click's rerun done: one Fighter box again, on B.
+        page.wait_for_function("""() => {
+            const b = [...document.querySelectorAll('[data-testid="stRadio"] input')]
+                .filter((i) => i.closest('label') && i.closest('label').innerText.trim() === 'B');
+            return b.length === 1 && b[0].checked;
+        }""", polling=100, timeout=30_000)
+        _settle(page)
         page.wait_for_timeout(1500)
         fighter, k, a, b = selected()
         segs = _segments(d, "synth_001", fighter)

@@ -102,10 +102,12 @@ def _on_fighter() -> None:
     state["segment"] = int(under[0]) if len(under) else 0
 
 
-def _on_timeline_click(key: str) -> None:
-    points = (state.get(key) or {}).get("selection", {}).get("points", [])
+def _on_timeline_click() -> None:
+    points = (state.get("timeline") or {}).get("selection", {}).get("points", [])
     custom = [p.get("customdata") for p in points if p.get("customdata")]
-    if custom:
+    # A chart may report its last click again when redrawn: act on new clicks only.
+    if custom and custom[0] != state.get("_last_click"):
+        state["_last_click"] = custom[0]
         _select(str(custom[0][1]), int(custom[0][0]))
 
 
@@ -165,7 +167,18 @@ if msg := state.pop("notice", None):
     st.info(msg)
 
 
-# ---- timelines: +-5 s around the selection, the whole take in the range slider
+# ---- timelines: +-5 s around the selection (drag to pan over the whole take)
+def timeline_window() -> tuple[float, float]:
+    """The 2 x WINDOW_S seconds shown, centred on the selected segment where the take allows."""
+    t_end = float(max(lines["A"]["end_t"].max(), lines["B"]["end_t"].max()))
+    centre = (float(seg["start_t"]) + float(seg["end_t"])) / 2
+    lo = float(np.clip(centre - WINDOW_S, 0, max(t_end - 2 * WINDOW_S, 0)))
+    return lo, min(lo + 2 * WINDOW_S, t_end)
+
+
+MARGIN = {"l": 40, "r": 10}  # the timeline and the playhead strip line up on the time axis
+
+
 def timeline_figure() -> dict:
     traces = []
     for row, f in ((1, "A"), (0, "B")):
@@ -188,46 +201,69 @@ def timeline_figure() -> dict:
                 "selected": {"marker": {"opacity": 1}}, "unselected": {"marker": {"opacity": 1}},
             })
     row = 1 if fighter == "A" else 0
-    t_end = float(max(lines["A"]["end_t"].max(), lines["B"]["end_t"].max()))
-    centre = (float(seg["start_t"]) + float(seg["end_t"])) / 2
-    lo = float(np.clip(centre - WINDOW_S, 0, max(t_end - 2 * WINDOW_S, 0)))
+    lo, hi = timeline_window()
     shapes = [
         {"type": "rect", "x0": float(seg["start_t"]), "x1": float(seg["end_t"]),
          "y0": row - 0.48, "y1": row + 0.48, "line": {"color": "#111", "width": 3},
-         "fillcolor": "rgba(255, 235, 59, 0.35)", "layer": "above"},
-        {"type": "line", "x0": frame / fps, "x1": frame / fps, "y0": -0.5, "y1": 1.5,
-         "line": {"color": "black", "width": 2, "dash": "dot"}},
-    ]
+         "fillcolor": "rgba(255, 235, 59, 0.35)", "layer": "above"}]
     return {"data": traces, "layout": {
-        "barmode": "overlay", "height": 250, "margin": {"l": 10, "r": 10, "t": 30, "b": 10},
+        "barmode": "overlay", "height": 230, "margin": {**MARGIN, "t": 30, "b": 10},
         "shapes": shapes, "dragmode": "pan",
         "uirevision": f"{take}/{fighter}/{k}", "clickmode": "event+select",
         "legend": {"orientation": "h", "x": 0, "y": 1.02, "yanchor": "bottom"},
         "yaxis": {"tickvals": [0, 1], "ticktext": ["B", "A"], "range": [-0.5, 1.5],
-                  "fixedrange": True},
-        "xaxis": {"range": [lo, min(lo + 2 * WINDOW_S, t_end)], "title": "time (s)",
-                  "rangeslider": {"visible": True, "thickness": 0.12}}}}
+                  "fixedrange": True, "automargin": False},
+        "xaxis": {"range": [lo, hi], "minallowed": 0, "automargin": False,
+                  "maxallowed": float(lines["A"]["end_t"].max())}}}
 
 
-# A new chart per selection: a chart keeps its last click and would replay it on redraw.
-timeline_key = f"timeline_{take}_{fighter}_{k}"
-st.plotly_chart(prebuilt(timeline_figure()), key=timeline_key, selection_mode="points",
-                on_select=partial(_on_timeline_click, timeline_key),
-                config={"displayModeBar": False})
+def playhead_figure(frame: int) -> dict:
+    """A thin strip under the timeline: the selected segment's span and the current frame."""
+    lo, hi = timeline_window()
+    t = frame / fps
+    return {"data": [{"type": "scatter", "x": [t], "y": [0.5], "mode": "markers+text",
+                      "text": [f"{t:.2f} s"], "textposition": "middle right",
+                      "marker": {"symbol": "triangle-down", "size": 12, "color": "black"},
+                      "hoverinfo": "skip", "showlegend": False}],
+            "layout": {"height": 48, "margin": {**MARGIN, "t": 0, "b": 20},
+                       "xaxis": {"range": [lo, hi], "fixedrange": True, "automargin": False,
+                                 "title": {"text": "time (s)", "standoff": 2}},
+                       "yaxis": {"range": [0, 1], "visible": False, "fixedrange": True},
+                       "shapes": [
+                           {"type": "rect", "x0": float(seg["start_t"]), "y0": 0, "y1": 1,
+                            "x1": float(seg["end_t"]), "fillcolor": "rgba(255, 235, 59, 0.6)",
+                            "line": {"width": 0}, "layer": "below"},
+                           {"type": "line", "x0": t, "x1": t, "y0": 0, "y1": 1,
+                            "line": {"color": "black", "width": 2}}]}}
 
-left, right = st.columns([5, 4])
-with right:
-    st.slider("Frame", 0, n_frames - 1, key="frame",
-              help=f"{fps:g} fps; selecting a segment moves here to its start")
+
+# A click on the timeline reruns the whole page (the edit controls follow the selection).
+st.plotly_chart(prebuilt(timeline_figure()), key="timeline", selection_mode="points",
+                on_select=_on_timeline_click, config={"displayModeBar": False})
+
+
+@st.fragment
+def viewer() -> None:
+    """The playhead and the 3-D view: a frame step reruns only this."""
+    frame = int(state["frame"])
+    st.plotly_chart(prebuilt(playhead_figure(frame)), key="playhead",
+                    config={"displayModeBar": False, "staticPlot": True})
+    view, side = st.columns([3, 2])
     step = max(1, int(round(fps / 15)))  # the loop plays at about 15 frames per second
     figure = pose_figure(
         {f: positions[f] for f in ("A", "B")}, {f: CANONICAL_BONE_INDEX for f in ("A", "B")},
         {f: CANONICAL_JOINTS.index("head") for f in ("A", "B")}, current=frame,
         loop=range(start_frame, end_frame, step), fps=fps / step, uirevision=take)
-    st.plotly_chart(prebuilt(figure), key="pose")
-    st.caption(f"Frame {frame} · {frame / fps:.2f} s · ▶ loops the selected segment "
-               f"({seg['start_t']:.2f}-{seg['end_t']:.2f} s); drag to turn the camera, it stays.")
+    view.plotly_chart(prebuilt(figure), key="pose")
+    side.slider("Frame", 0, n_frames - 1, key="frame",
+                help=f"{fps:g} fps; selecting a segment moves here to its start")
+    side.caption(f"Frame {frame} · {frame / fps:.2f} s · ▶ loops the selected segment "
+                 f"({seg['start_t']:.2f}-{seg['end_t']:.2f} s); drag the view to turn the "
+                 f"camera: it stays.")
 
+
+viewer()
+left, right = st.columns([1, 1])
 with left:
     c_take, c_fighter = st.columns([2, 1])
     c_take.selectbox("Take", takes, key="take", on_change=_on_take)
@@ -288,17 +324,17 @@ with left:
 
 two_decimals = {c: st.column_config.NumberColumn(format="%.2f")
                 for c in ("start_t", "end_t", "confidence")}
-r1, r2 = st.columns([2, 3])
-with r1:
+with right:
     st.caption("Review next: least confident proposals first (click a row)")
     st.dataframe(review[["segment", "start_t", "end_t", "label", "confidence"]],
                  hide_index=True, key="review", selection_mode="single-row",
                  on_select=partial(_on_row, "review", review["segment"].tolist()),
                  column_config=two_decimals,
                  width="stretch")
-with r2:
+with right:
     lo = max(0, k - 6)
-    near = tl.iloc[lo:lo + 13].drop(columns=["cluster_id"])
+    near = tl.iloc[lo:lo + 13][["segment", "start_t", "end_t", "label", "label_source",
+                                "confidence", "verified"]]
     st.caption(f"Segments {lo}-{lo + len(near) - 1} of {len(tl)} (the selected one "
                f"highlighted; click a row)")
     styled = near.style.apply(lambda r: ["background-color: #fff3b0; font-weight: bold"
