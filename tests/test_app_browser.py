@@ -176,7 +176,8 @@ def test_edits_act_on_the_selected_segment_whatever_the_route(server):
         label_box = page.get_by_role("combobox", name="Label")
         expect(label_box).to_have_value(segs.loc[k, "label"])
         new = "jab" if segs.loc[k, "label"] != "jab" else "guard"
-        label_box.click()
+        label_box.click()  # typing filters the options (the list is long and virtualised)
+        page.keyboard.type(new)
         page.get_by_role("option", name=new, exact=True).click()
         page.get_by_role("button", name="Relabel").click()
         expect(describe.first).to_contain_text(f"{new} (", timeout=15000)
