@@ -279,11 +279,16 @@ def test_exposed_app_logs_in_and_records_the_logged_in_name(data, tmp_path):
             expect(page.get_by_role("button", name="Relabel")).to_be_visible(timeout=30000)
             page.get_by_label("or a new label").fill("from dana")
             page.get_by_label("or a new label").press("Enter")
+            before = len(_store(data).events())
             page.get_by_role("button", name="Relabel").click()
-            expect(page.get_by_text("from dana").first).to_be_visible(timeout=30000)
+            for _ in range(120):  # the typed text shows at once: wait for the store instead
+                if len(_store(data).events()) > before:
+                    break
+                time.sleep(0.25)
             browser.close()
-        rows = _store(data).events()
-        assert rows["annotator"].tolist()[-1] == "dana" and "mallory" not in set(rows["annotator"])
+        rows = _store(data).events().iloc[before:]
+        assert rows[["value", "annotator"]].values.tolist() == [["from dana", "dana"]]
+        assert "mallory" not in set(_store(data).events()["annotator"])
     finally:
         proc.terminate()
         proc.wait(10)
