@@ -4,25 +4,39 @@ VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 DEVSTAMP:= $(VENV)/.installed-dev
+# Exact versions with hashes for Python 3.11 on Linux x86-64 (pyproject.toml keeps ranges).
+LOCK    := requirements/run.txt
+DEVLOCK := requirements/dev.txt
+UV      := uv==0.13.15
+PIP     := $(BIN)/python -m pip install -q --require-hashes
 
-.PHONY: run test bench app lint clean
+.PHONY: run test bench app lint clean lock
 
 $(BIN)/python:
 	@command -v $(PY) >/dev/null 2>&1 || { echo "error: $(PY) not found; install Python 3.11 or run 'make PY=python3 ...'"; exit 1; }
 	$(PY) -m venv $(VENV)
-	$(BIN)/pip install -q --upgrade pip
 
-$(STAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/pip install -q -e .
+# The lock holds pip and setuptools too, so the editable install needs nothing unpinned.
+$(STAMP): $(LOCK) pyproject.toml | $(BIN)/python
+	$(PIP) -r $(LOCK)
+	$(BIN)/python -m pip install -q --no-deps --no-build-isolation -e .
 	@touch $@
 
-$(DEVSTAMP): pyproject.toml $(STAMP)
-	$(BIN)/pip install -q -e '.[dev]'
+$(DEVSTAMP): $(DEVLOCK) $(STAMP)
+	$(PIP) -r $(DEVLOCK)
 	@touch $@
+
+# Re-resolve the locks after a change to pyproject.toml or requirements/extra.in (pins that
+# still fit are kept; `make lock UPGRADE=1` moves every package to its newest release).
+LOCKFLAGS := --generate-hashes --python-version 3.11 --python-platform x86_64-manylinux_2_28 \
+	--custom-compile-command "make lock" --quiet $(if $(UPGRADE),--upgrade)
+lock: | $(BIN)/python
+	$(BIN)/python -m pip install -q "$(UV)"
+	$(BIN)/uv pip compile pyproject.toml requirements/extra.in --extra dev $(LOCKFLAGS) -o $(DEVLOCK)
+	$(BIN)/uv pip compile pyproject.toml requirements/extra.in -c $(DEVLOCK) $(LOCKFLAGS) -o $(LOCK)
 
 # Install, then rebuild the default data and every stage with DVC, then print a summary.
 run: $(STAMP)
-	$(BIN)/ringside labels --init
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc repro
 	$(BIN)/ringside summary
 
@@ -40,7 +54,6 @@ lint: $(DEVSTAMP)
 
 # Benchmarks read the default data (the app's figures): build it first if needed.
 bench: $(DEVSTAMP)
-	$(BIN)/ringside labels --init
 	PATH="$(CURDIR)/$(BIN):$$PATH" $(BIN)/dvc repro -q
 	$(BIN)/python -m bench.run
 
