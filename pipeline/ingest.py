@@ -21,6 +21,7 @@ import pyarrow as pa
 from pipeline.bvh import BVHError, BVHWarning, Motion, read_bvh
 from pipeline.io import write_json, write_table
 from pipeline.parallel import map_takes
+from pipeline.repro import quantised
 from pipeline.schemas import FRAMES_SCHEMA
 from pipeline.skeleton import (
     CANONICAL_JOINTS,
@@ -190,7 +191,7 @@ def ingest_one(folder: Path, frames_dir: Path,
     take = load_take(folder)
     fighters = load_fighters(take, skeletons)
     table, notes = take_table(take, fighters)
-    write_table(table, Path(frames_dir) / f"{take.take_id}.parquet")
+    write_table(quantised(table), Path(frames_dir) / f"{take.take_id}.parquet")
     return table.num_rows, [w for ff in fighters.values() for w in ff.warnings] + notes
 
 

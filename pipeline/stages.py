@@ -21,6 +21,7 @@ from pipeline.io import write_json, write_table
 from pipeline.labels import first_per_label, load_labels
 from pipeline.metrics import evaluate, interaction_quality, load_truth, load_truth_responses
 from pipeline.parallel import map_takes
+from pipeline.repro import quantised
 from pipeline.schemas import (
     ACTIONS_SCHEMA,
     OFFENSE_DEFENSE_SCHEMA,
@@ -48,7 +49,7 @@ def _fps(t: np.ndarray) -> float:
 
 
 def _features_of(path: Path, out_dir: Path) -> str:
-    write_table(take_features(pd.read_parquet(path)), out_dir / path.name)
+    write_table(quantised(take_features(pd.read_parquet(path))), out_dir / path.name)
     return path.stem
 
 

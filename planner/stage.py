@@ -9,6 +9,7 @@ from typing import Any
 import pandas as pd
 
 from pipeline.io import write_json, write_table
+from pipeline.repro import quantised
 from pipeline.schemas import ACTION_GRAPH_SCHEMA, table_from_frame
 from pipeline.stages import StageError, load_features
 from planner.motion_graph import action_edges, build_frame_graph, label_summary
@@ -35,6 +36,7 @@ def run_graph(interim: Path, curated: Path, cfg: Mapping[str, Any]) -> dict[str,
         }
         edges.append(e)
     table = pd.concat(edges, ignore_index=True)
-    write_table(table_from_frame(table, ACTION_GRAPH_SCHEMA), Path(curated) / "action_graph.parquet")
+    write_table(quantised(table_from_frame(table, ACTION_GRAPH_SCHEMA)),
+                Path(curated) / "action_graph.parquet")
     write_json(report, Path(curated) / "graph_report.json")
     return report

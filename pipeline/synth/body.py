@@ -281,9 +281,11 @@ def feet(segs: list[Segment], body: Body, fps: float, cfg: dict,
                     planted_yaw[k] = fyaw[k][i - 1]
         moving = [k for k in "lr" if swing[k] is not None or in_kick[k] is not None]
         if not moving:
-            errs = {k: float(np.linalg.norm(anchors[k][min(i + swing_n, n - 1)] - planted[k]))
-                    for k in "lr"}
-            k = max(errs, key=lambda key: errs[key])
+            # Rounded to a nanometre: the two feet often drift equally (a straight step), and
+            # which one steps must not hang on the last bits of sin/cos, which vary by CPU.
+            errs = {k: round(float(np.linalg.norm(anchors[k][min(i + swing_n, n - 1)]
+                                                  - planted[k])), 9) for k in "lr"}
+            k = max(errs, key=lambda key: errs[key])  # ties: the lead (left) foot
             if errs[k] > trigger:
                 j = min(i + swing_n, n - 1)
                 swing[k] = (i, planted[k].copy(), anchors[k][j].copy(), planted_yaw[k],
