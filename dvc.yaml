@@ -2,7 +2,8 @@ stages:
   synth:
     # The default data: seeded synthetic paired takes with their truth (ignored by ingest
     # when params point data.raw at your own captures).
-    cmd: ringside synth --out data/raw --labels ${data.labels}
+    # Off (no takes, empty seed labels) when data.raw is another folder.
+    cmd: ringside synth --out data/raw --labels ${data.labels} --raw ${data.raw}
     deps:
       - pipeline/synth
       - pipeline/bvh.py
@@ -40,6 +41,7 @@ stages:
       - pipeline/bvh.py
       - pipeline/skeleton.py
       - pipeline/take.py
+      - pipeline/repro.py
     params:
       - skeletons
       - ingest.strict
@@ -50,18 +52,24 @@ stages:
           cache: false
   labels:
     # Annotators' edits (the store the annotation app writes) over the generator's seed labels.
+    # The store is this stage's own uncached, persistent output: the stage creates it empty
+    # when missing (a fresh clone), an edit marks the stage changed, and DVC never deletes,
+    # caches or restores it.
     cmd: ringside labels --labels ${data.labels}
     deps:
       - ${data.labels}/seed_labels.parquet
-      - ${data.labels}/labels.sqlite
       - pipeline/label_store.py
     outs:
       - ${data.labels}/labels.parquet
+      - ${data.labels}/labels.sqlite:
+          cache: false
+          persist: true
   features:
     cmd: ringside features --interim ${data.interim}
     deps:
       - ${data.interim}/frames
       - pipeline/features.py
+      - pipeline/repro.py
     outs:
       - ${data.interim}/features
   segment:
@@ -140,6 +148,7 @@ stages:
       - ${data.interim}/features
       - planner/motion_graph.py
       - planner/stage.py
+      - pipeline/repro.py
     params:
       - graph.threshold
       - graph.neighbours

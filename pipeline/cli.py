@@ -7,16 +7,18 @@ and exits non-zero with a one-line reason on bad input.
 from __future__ import annotations
 
 import functools
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from pipeline.params import load_params, section
+from pipeline.progress import StageProgress
+from pipeline.repro import pin_numeric_threads
+
+pin_numeric_threads()  # before any stage imports numpy
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Ringside: paired sparring captures to curated action tables and bouts.")
@@ -40,17 +42,11 @@ def one_line_errors(func: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def progress_bar() -> Progress:
-    return Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                    TextColumn("{task.fields[item]}"), TimeElapsedColumn(), console=console,
-                    transient=not sys.stderr.isatty())
-
-
-def _stage_progress(name: str, total: int):  # type: ignore[no-untyped-def]
-    """A progress bar over takes and the callback that advances it."""
-    bar = progress_bar()
-    task = bar.add_task(name, total=total, item="")
-    return bar, lambda item: bar.update(task, advance=1, item=item)
+def _stage_progress(name: str, total: int,
+                    unit: str = "takes") -> tuple[StageProgress, Callable[[str], None]]:
+    """Progress over a stage's items (done, elapsed, time left) and the callback that advances it."""
+    bar = StageProgress(name, total, unit, console=console)
+    return bar, bar.advance
 
 
 @app.command()
@@ -109,10 +105,17 @@ def synth(
     seconds: Annotated[float | None, typer.Option(help="default: synth.seconds")] = None,
     seed: Annotated[int | None, typer.Option(help="default: synth.seed")] = None,
     fps: Annotated[float | None, typer.Option(help="default: synth.fps")] = None,
+    raw: Annotated[Path | None, typer.Option(
+        help="the folder the pipeline ingests (data.raw): when it is not --out, no takes")] = None,
     params: ParamsOpt = Path("params.yaml"),
 ) -> None:
     """Generate seeded synthetic paired-sparring takes with their ground truth."""
-    from pipeline.synth.generate import generate
+    from pipeline.synth.generate import generate, switched_off
+
+    if raw is not None and raw.resolve() != out.resolve():
+        switched_off(out, labels, raw)
+        console.print(f"synth: off (data.raw is {raw}); no synthetic takes, no seed labels")
+        return
 
     cfg = dict(section(load_params(params if params.exists() else None), "synth"))
     for key, value in (("takes", takes), ("seconds", seconds), ("seed", seed), ("fps", fps)):
@@ -140,10 +143,16 @@ def labels(
     from pipeline.label_store import LabelStore, export_labels
     from pipeline.schemas import SEED_LABELS_SCHEMA, table_from_frame
 
-    store = LabelStore(labels_dir / "labels.sqlite")
+    path = labels_dir / "labels.sqlite"
     if init:
-        console.print(f"labels: store ready at {store.path}")
+        console.print(f"labels: store ready at {LabelStore(path).path}")
         return
+    if not path.exists() or path.stat().st_size == 0:
+        # No edits yet: an empty file is the same bytes on any machine (SQLite opens it as a
+        # new database), so the stage's record in dvc.lock is too.
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.touch()
+    store = LabelStore(path) if path.stat().st_size else None
     seeds_path = labels_dir / "seed_labels.parquet"
     seeds = pd.read_parquet(seeds_path) if seeds_path.exists() else None
     table = export_labels(store, seeds)
@@ -228,6 +237,8 @@ def summary(
     metrics_path = Path("data/curated/metrics.json")
     if metrics_path.exists():
         m = json.loads(metrics_path.read_text())
+        if "note" in m:
+            out.print(f"quality: {m['note']}", highlight=False)
         for name, v in sorted(m.get("by_seed_labels", {}).items()):
             out.print(f"  {name}: boundary F1 {v['boundary_f1']}, Hungarian {v['hungarian_accuracy']}, "
                       f"label accuracy {v['label_accuracy']}")
@@ -235,26 +246,41 @@ def summary(
     if table_path.exists():
         od = pd.read_parquet(table_path)
         top = od[od["defense_label"] != "none"].sort_values("count", ascending=False).head(8)
-        t = Table(title="offense/defense: most frequent answers")
-        for col in ("attack", "defense", "count", "share", "median delay s", "success", "best timing s"):
-            t.add_column(col)
-        for r in top.itertuples():
-            best = (f"{r.best_delay_from_s:.2f}-{r.best_delay_to_s:.2f}"
-                    if pd.notna(r.best_delay_from_s) else "-")
-            t.add_row(r.attack_label, r.defense_label, str(r.count), f"{r.share:.0%}",
-                      f"{r.delay_median_s:.3f}", f"{r.success_rate:.0%}", best)
-        out.print(t)
+        if top.empty:
+            out.print("offense/defense: no answered attacks (no attacks and defenses labelled yet)")
+        else:
+            t = Table(title="offense/defense: most frequent answers")
+            for col in ("attack", "defense", "count", "share", "median delay s", "success",
+                        "best timing s"):
+                t.add_column(col)
+            for r in top.itertuples():
+                best = (f"{r.best_delay_from_s:.2f}-{r.best_delay_to_s:.2f}"
+                        if pd.notna(r.best_delay_from_s) else "-")
+                t.add_row(r.attack_label, r.defense_label, str(r.count), f"{r.share:.0%}",
+                          f"{r.delay_median_s:.3f}", f"{r.success_rate:.0%}", best)
+            out.print(t)
     bouts_dir = Path("data/bouts")
     for summary_path in sorted(bouts_dir.glob("*/summary.json")):
         s = json.loads(summary_path.read_text())
+        if s.get("played") is False:
+            out.print(f"bout {summary_path.parent.name}: not played", highlight=False)
+            continue
         out.print(f"bout {summary_path.parent.name}: {s['styles']['A']} vs {s['styles']['B']}, "
                   f"hits {s['hits']['A']}-{s['hits']['B']}, defenses {s['defenses']['A']}-"
                   f"{s['defenses']['B']}, mean distance {s['mean_distance_m']:.2f} m -> "
                   f"{summary_path.parent}/A.bvh, B.bvh, bout.html")
     exp_path = bouts_dir / "experiments.json"
-    if exp_path.exists():
-        for name, c in json.loads(exp_path.read_text())["claims"].items():
-            out.print(f"experiment {name}: {'holds' if c['holds'] else 'does not hold'}")
+    exp = json.loads(exp_path.read_text()) if exp_path.exists() else {}
+    for name, c in exp.get("claims", {}).items():
+        out.print(f"experiment {name}: {'holds' if c['holds'] else 'does not hold'}")
+    if exp.get("played") is False:
+        out.print("experiments: not played")
+    if actions_path.exists():
+        from planner.bouts import unplayable
+
+        missing = unplayable(actions_path.parent)
+        if missing:  # what is missing and what to do, last so it is what the user sees
+            out.print(f"[bold yellow]missing:[/] {missing}", highlight=False)
     out.print(f"frames: {interim / 'frames'}/<take>.parquet; actions: {actions_path}; "
               f"quality: {metrics_path}; delay plots: data/curated/plots/delays.html "
               f"(or `dvc plots show`); experiments: {bouts_dir / 'experiments.html'}")
@@ -394,11 +420,16 @@ def bout(
     params: ParamsOpt = Path("params.yaml"),
 ) -> None:
     """Plan one bout and write bout.parquet, A.bvh, B.bvh, summary.json (and bout.html)."""
-    from planner.bouts import BoutSpec, play, write_bout
+    from planner.bouts import BoutSpec, play, unplayable, write_bout, write_unplayed
 
     doc = load_params(params if params.exists() else None)
     cfg = section(doc, "planner")
     blend = int(section(doc, "graph").get("blend_frames", 6))
+    reason = unplayable(tables)
+    if reason:
+        write_unplayed(out, reason, raw, html)
+        console.print(f"bout {out.name}: not played: {reason}", highlight=False, soft_wrap=True)
+        return
     with console.status(f"planning {a} vs {b}, {seconds:g} s"):
         result = play(BoutSpec(out.name, a, b, seconds, seed), tables, cfg, search)
     with console.status("stitching the motion"):
@@ -421,10 +452,13 @@ def bouts(
     from planner.bouts import bout_specs, run_bouts
 
     doc = load_params(params if params.exists() else None)
-    bar, advance = _stage_progress("bouts", len(bout_specs(doc)))
+    bar, advance = _stage_progress("bouts", len(bout_specs(doc)), "bouts")
     with bar:
         report = run_bouts(tables, raw, out, doc, advance)
     for bout_id, s in report.items():
+        if s.get("played") is False:
+            console.print(f"{bout_id}: not played: {s['reason']}", highlight=False, soft_wrap=True)
+            continue
         console.print(f"{bout_id}: {s['styles']['A']} vs {s['styles']['B']}, hits "
                       f"{s['hits']['A']}-{s['hits']['B']}, mean distance {s['mean_distance_m']:.2f} m")
 
@@ -440,15 +474,26 @@ def experiments(
     params: ParamsOpt = Path("params.yaml"),
 ) -> None:
     """The paper's experiments: seeded bouts per matchup, the four claims checked."""
-    from planner.bouts import experiments_frame, run_experiments, write_experiments
+    from planner.bouts import (
+        experiments_frame,
+        run_experiments,
+        unplayable,
+        unplayed_experiments,
+        write_experiments,
+    )
 
     doc = load_params(params if params.exists() else None)
     if bouts_per_matchup is not None:
         doc = {**doc, "experiments": {**section(doc, "experiments"), "bouts": bouts_per_matchup}}
+    reason = unplayable(tables)
+    if reason:
+        write_experiments(unplayed_experiments(reason, doc), out)
+        console.print(f"experiments: not played: {reason}", highlight=False, soft_wrap=True)
+        return
     ex = section(doc, "experiments")
     total = int(ex.get("bouts", 20)) * len(ex.get("matchups") or {})
     jobs = int(section(doc, "data").get("jobs", 1))
-    bar, advance = _stage_progress("experiments", total)
+    bar, advance = _stage_progress("experiments", total, "bouts")
     with bar:
         report = run_experiments(tables, doc, jobs, advance)
     write_experiments(report, out)

@@ -192,10 +192,11 @@ def _paint(intervals: list[list], new: list) -> list[list]:
     return sorted(out, key=lambda iv: iv[0])
 
 
-def export_labels(store: LabelStore, seeds: pd.DataFrame | None) -> pd.DataFrame:
+def export_labels(store: LabelStore | None, seeds: pd.DataFrame | None) -> pd.DataFrame:
     """Seed labels overlaid by the store's current labels (a human's word on a range wins)."""
     cols = ["take_id", "fighter", "start_t", "end_t", "label", "annotator"]
-    human = store.current_labels()[cols] if store.path.exists() else pd.DataFrame(columns=cols)
+    human = (store.current_labels()[cols] if store is not None and store.path.exists()
+             else pd.DataFrame(columns=cols))
     parts = [human]
     if seeds is not None and len(seeds):
         key = ["take_id", "fighter", "start_t", "end_t"]

@@ -7,6 +7,7 @@ plotly animation). Everything is written to a temporary file first and renamed.
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -59,6 +60,70 @@ def write_bout(bout: Bout, out: Path, raw: Path, curated: Path, blend_frames: in
     return bout.summary
 
 
+# What a bout needs of each fighter, by category (defenses are optional: without them a
+# fighter just never defends).
+NEEDED = {"idle": "guard", "attack": "attacks", "reaction": "reactions"}
+WHAT_TO_DO = ("label some in the app (`make app`), then rebuild (`dvc repro` or `make run`)")
+
+
+def unplayable(curated: Path) -> str | None:
+    """Why no bout can be planned on the curated tables (None: bouts can be played).
+
+    Captures nobody has labelled yet have only ``cluster_NN`` actions, so no fighter has a
+    guard, attacks or reactions to plan with."""
+    path = Path(curated) / "actions.parquet"
+    if not path.exists():
+        return None  # load_library names the missing table
+    actions = pd.read_parquet(path, columns=["fighter", "label", "category"])
+    lacking: dict[tuple[str, ...], list[str]] = {}
+    for fighter in ("A", "B"):
+        mine = actions[actions["fighter"] == fighter]
+        # the planner starts and rests in the label 'guard', whatever else is idle
+        have = set(mine["category"]) - {"idle"} | ({"idle"} if (mine["label"] == "guard").any()
+                                                   else set())
+        gap = tuple(name for cat, name in NEEDED.items() if cat not in have)
+        if gap:
+            lacking.setdefault(gap, []).append(fighter)
+    if not lacking:
+        return None
+    parts = []
+    for gap, fighters in lacking.items():
+        what = gap[0] if len(gap) == 1 else f"{', '.join(gap[:-1])} or {gap[-1]}"
+        who = (f"fighter {fighters[0]} has" if len(fighters) == 1
+               else f"fighters {' and '.join(fighters)} have")
+        parts.append(f"{who} no labelled {what}")
+    return f"{'; '.join(parts)} yet: {WHAT_TO_DO}"
+
+
+def write_unplayed(out: Path, reason: str, raw: Path, html: bool = False) -> dict[str, Any]:
+    """The explicit empty result of a bout that cannot be played: no rows in bout.parquet,
+    A.bvh and B.bvh with the first take's rigs and no frames, the reason in summary.json
+    (and bout.html)."""
+    from pipeline.bvh import write_bvh
+    from planner.export import load_source
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    write_table(BOUT_SCHEMA.empty_table(), out / "bout.parquet")
+    first = min(p.parent.name for p in Path(raw).glob("*/take.yaml"))
+    for fighter in ("A", "B"):
+        rig = load_source(raw, first, fighter).motion
+        write_bvh(dataclasses.replace(rig, frames=rig.frames[:0]), out / f"{fighter}.bvh")
+    summary = {"played": False, "reason": reason}
+    write_json(summary, out / "summary.json")
+    if html:
+        with atomic_writer(out / "bout.html") as fh:
+            fh.write(_note_page("Bout not played", reason))
+    return summary
+
+
+def _note_page(title: str, text: str) -> str:
+    from html import escape
+
+    return (f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{escape(title)}</title>"
+            f"</head>\n<body><h1>{escape(title)}</h1>\n<p>{escape(text)}</p></body></html>\n")
+
+
 @lru_cache(maxsize=4)
 def _library(curated: str) -> ActionLibrary:
     return load_library(Path(curated))
@@ -96,7 +161,11 @@ def run_bouts(curated: Path, raw: Path, out: Path, params: Mapping[str, Any],
     blend = int((params.get("graph") or {}).get("blend_frames", 6))
     html = bool((params.get("bouts") or {}).get("html", True))
     report = {}
+    reason = unplayable(curated)
     for spec in bout_specs(params):
+        if reason:
+            report[spec.bout_id] = write_unplayed(Path(out) / spec.bout_id, reason, raw, html)
+            continue
         bout = play(spec, curated, cfg)
         report[spec.bout_id] = write_bout(bout, Path(out) / spec.bout_id, raw, curated, blend,
                                           html)
@@ -146,6 +215,13 @@ def run_experiments(curated: Path, params: Mapping[str, Any], jobs: int = 1,
     table = {name: _aggregate(m) for name, m in per.items()}
     return {"bouts_per_matchup": n, "seconds": seconds, "matchups": table,
             "claims": _claims(table)}
+
+
+def unplayed_experiments(reason: str, params: Mapping[str, Any]) -> dict[str, Any]:
+    """The explicit empty report of experiments that cannot be played, and why."""
+    ex = params.get("experiments") or {}
+    return {"played": False, "reason": reason, "bouts_per_matchup": int(ex.get("bouts", 20)),
+            "seconds": float(ex.get("seconds", 30)), "matchups": {}, "claims": {}}
 
 
 def _aggregate(m: dict[str, Any]) -> dict[str, Any]:
@@ -199,6 +275,10 @@ def write_experiments(report: dict[str, Any], out: Path) -> None:
     from plotly.subplots import make_subplots
 
     write_json(report, Path(out) / "experiments.json")
+    if report.get("played") is False:
+        with atomic_writer(Path(out) / "experiments.html") as fh:
+            fh.write(_note_page("Experiments not played", report["reason"]))
+        return
     rows = list(report["matchups"].values())
     labels = [r["label"] for r in rows]
     fig = make_subplots(rows=1, cols=3, subplot_titles=("hits per fighter", "defenses per fighter",

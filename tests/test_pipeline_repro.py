@@ -44,8 +44,7 @@ def _copy_repo(dest: Path, seed: int = 99) -> Path:
     assert _sh(dest, "git", "init", "-q").returncode == 0
     assert _sh(dest, "git", "add", "-A").returncode == 0
     assert _sh(dest, "git", "commit", "-qm", "copy").returncode == 0
-    assert _sh(dest, str(BIN / "ringside"), "labels", "--init").returncode == 0  # as make run
-    return dest
+    return dest  # nothing else first: plain `dvc repro` must work in a fresh clone
 
 
 def _repro(repo: Path) -> str:
@@ -66,6 +65,12 @@ def repo(tmp_path_factory):
     log = _repro(r)
     assert _ran(log) == set(STAGES)
     return r
+
+
+def test_a_fresh_clone_gets_an_empty_store_of_the_same_bytes_everywhere(repo):
+    store = repo / "data" / "labels" / "labels.sqlite"
+    assert store.stat().st_size == 0  # zero bytes: no SQLite version in its header
+    assert "labels.sqlite" in (repo / "dvc.lock").read_text()
 
 
 def test_status_clean_and_second_run_does_nothing(repo):

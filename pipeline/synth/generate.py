@@ -7,6 +7,7 @@ Each take folder gets ``take.yaml``, ``A.bvh``, ``B.bvh`` (centimetres, ZXY chan
 
 from __future__ import annotations
 
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -15,7 +16,8 @@ import numpy as np
 import pyarrow as pa
 
 from pipeline.bvh import write_bvh
-from pipeline.io import write_table
+from pipeline.io import atomic_writer, write_table
+from pipeline.repro import quantised
 from pipeline.schemas import SEED_LABELS_SCHEMA, TRUTH_RESPONSES_SCHEMA, TRUTH_SCHEMA
 from pipeline.synth import body as bodies
 from pipeline.synth.director import Director, Segment
@@ -63,8 +65,8 @@ def generate_take(cfg: dict[str, Any], rng: np.random.Generator, tid: str, out: 
         root, euler = bodies.channels(me, hand, foot, body_cfg, rng)
         write_bvh(motion_from_channels(performers[f], root, euler, 1.0 / fps), folder / f"{f}.bvh")
     truth, responses = truth_tables(director, tid, fps, n)
-    write_table(truth, folder / "truth.parquet")
-    write_table(responses, folder / "truth_responses.parquet")
+    write_table(quantised(truth), folder / "truth.parquet")
+    write_table(quantised(responses), folder / "truth_responses.parquet")  # sampled delays
     write_take_yaml(folder, {"A": {"file": "A.bvh"}, "B": {"file": "B.bvh"}}, units="auto",
                     synthetic={"seed_stream": tid, "seconds": seconds, "fps": fps})
     return {"truth": truth, "responses": responses}
@@ -177,3 +179,18 @@ def generate(cfg: dict[str, Any], out: Path, labels: Path | None,
         table = seed_labels(truths, int(cfg.get("seed_labels_per_class", 3)), rngs[-1])
         write_table(table, Path(labels) / "seed_labels.parquet")
     return ids
+
+
+def switched_off(out: Path, labels: Path | None, raw: Path) -> None:
+    """What the synth stage leaves when ``data.raw`` points at other captures: no takes, a
+    note in ``out`` and no seed labels (an empty table), so nothing synthetic reaches them."""
+    out = Path(out)
+    for stale in out.glob("synth_*"):
+        if stale.is_dir():
+            shutil.rmtree(stale)
+    out.mkdir(parents=True, exist_ok=True)
+    with atomic_writer(out / "SYNTH_OFF.txt") as fh:
+        fh.write(f"The synthetic generator is off: params.yaml data.raw is '{raw}', not '{out}'.\n"
+                 f"Set data.raw back to '{out}' to generate the default takes here.\n")
+    if labels is not None:
+        write_table(seed_labels([], 0, np.random.default_rng(0)), Path(labels) / "seed_labels.parquet")

@@ -1,0 +1,70 @@
+"""A user's own, unlabelled captures through the whole pipeline: plain `dvc repro` in a fresh
+copy of the project with `data.raw` pointing at takes composed from the shared real files."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+import yaml
+from conftest import REAL
+from test_pipeline_repro import BIN, _copy_repo, _repro, _sh
+
+KICK, PUNCH = REAL / "dataset-1_kick_normal_001.bvh", REAL / "dataset-1_punch_normal_001.bvh"
+
+
+@pytest.fixture(scope="module")
+def project(tmp_path_factory, real_dir):
+    repo = _copy_repo(tmp_path_factory.mktemp("own"))
+    composed = _sh(repo, str(BIN / "ringside"), "compose", "--a", str(KICK), "--b", str(PUNCH),
+                   "--out", "captures/kick_vs_punch", "--distance", "2.2")
+    assert composed.returncode == 0, composed.stdout + composed.stderr
+    params = yaml.safe_load((repo / "params.yaml").read_text())
+    params["data"]["raw"] = "captures"
+    (repo / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    log = _repro(repo)  # exit 0 asserted there
+    return repo, log
+
+
+def test_the_synthetic_generator_stays_off(project):
+    repo, log = project
+    assert "synth: off" in log
+    assert not list((repo / "data" / "raw").glob("synth_*"))
+    assert len(pd.read_parquet(repo / "data" / "labels" / "seed_labels.parquet")) == 0
+    assert len(pd.read_parquet(repo / "data" / "labels" / "labels.parquet")) == 0
+    frames = pd.read_parquet(repo / "data" / "interim" / "frames" / "kick_vs_punch.parquet")
+    assert set(frames["fighter"]) == {"A", "B"}
+
+
+def test_bouts_and_experiments_say_why_in_one_line_and_write_empty_results(project):
+    repo, log = project
+    lines = [ln for ln in log.splitlines() if "not played:" in ln]
+    assert len(lines) == 3, log  # two bouts and the experiments
+    assert all("no labelled guard, attacks or reactions" in ln and "make app" in ln for ln in lines)
+    bout = repo / "data" / "bouts" / "long_vs_short"
+    assert len(pd.read_parquet(bout / "bout.parquet")) == 0
+    assert json.loads((bout / "summary.json").read_text())["played"] is False
+    from pipeline.bvh import read_bvh
+
+    rig = read_bvh(bout / "A.bvh")
+    assert rig.n_frames == 0 and rig.n_joints > 10  # the source performer's skeleton
+    report = json.loads((repo / "data" / "bouts" / "experiments.json").read_text())
+    assert report["played"] is False and report["matchups"] == {} and report["claims"] == {}
+    assert "not played" in (repo / "data" / "bouts" / "experiments.html").read_text()
+
+
+def test_the_summary_says_what_is_missing_and_what_to_do(project):
+    repo, _ = project
+    proc = _sh(repo, str(BIN / "ringside"), "summary")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    text = " ".join(proc.stdout.split())
+    assert "takes 1" in text
+    assert "missing: fighters A and B have no labelled guard, attacks or reactions" in text
+    assert "label some in the app (`make app`), then rebuild" in text
+
+
+def test_status_is_clean_and_a_second_repro_runs_nothing(project):
+    repo, _ = project
+    assert _sh(repo, str(BIN / "dvc"), "status", "-q").returncode == 0
+    assert "Running stage" not in _repro(repo)
