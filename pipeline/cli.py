@@ -7,6 +7,7 @@ and exits non-zero with a one-line reason on bad input.
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
@@ -430,8 +431,10 @@ def bout(
         write_unplayed(out, reason, raw, html)
         console.print(f"bout {out.name}: not played: {reason}", highlight=False, soft_wrap=True)
         return
-    with console.status(f"planning {a} vs {b}, {seconds:g} s"):
-        result = play(BoutSpec(out.name, a, b, seconds, seed), tables, cfg, search)
+    bar = StageProgress(f"bout {out.name}", math.ceil(seconds), "s planned", console=console)
+    with bar:
+        result = play(BoutSpec(out.name, a, b, seconds, seed), tables, cfg, search,
+                      lambda t: bar.reach(int(t)))
     with console.status("stitching the motion"):
         summary = write_bout(result, out, raw, tables, blend, html)
     console.print(f"bout {a} vs {b}: hits A {summary['hits']['A']} B {summary['hits']['B']}, "

@@ -72,6 +72,11 @@ class StageProgress:
             self._last = now
             self._line()
 
+    def reach(self, done: int, item: str = "") -> None:
+        """Advance to ``done`` items (work counted in units, such as seconds of a bout)."""
+        while self.done < min(done, self.total):
+            self.advance(item)
+
     def _line(self) -> None:
         left = self.left_s()
         tail = f", about {_clock(left)} left" if left and self.done < self.total else ""

@@ -11,6 +11,7 @@ as alpha-beta's searches complete (the node budget is far above what the styles 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -84,8 +85,10 @@ class _World(BoutGame):
 
 def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
              seconds: float, seed: int, *, search: str = "alphabeta",
-             bout_id: str = "bout", start_distance: float | None = None) -> Bout:
-    """Plan a ``seconds``-long bout between ``styles`` (A's, B's) with the bout's ``seed``."""
+             bout_id: str = "bout", start_distance: float | None = None,
+             progress: Callable[[float], None] | None = None) -> Bout:
+    """Plan a ``seconds``-long bout between ``styles`` (A's, B's) with the bout's ``seed``;
+    ``progress`` gets the bout time reached after every decision."""
     if not seconds > 0:
         raise ValueError(f"a bout needs seconds > 0, got {seconds!r}")
     rng = np.random.default_rng(seed)
@@ -114,6 +117,8 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
                 victim_step.end_t, victim_step.interrupted = ti, True
                 steps[1 - attacker].append(_step(world, 1 - attacker, victim))
         state = moved.child
+        if progress is not None:
+            progress(min(state.t, seconds))
     all_steps = [s for side in (0, 1) for s in steps[side] if s.start_t < seconds]
     for s in all_steps:
         s.end_t = min(s.end_t, seconds)

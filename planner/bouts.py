@@ -129,12 +129,13 @@ def _library(curated: str) -> ActionLibrary:
     return load_library(Path(curated))
 
 
-def play(spec: BoutSpec, curated: Path, cfg: Mapping[str, Any], search: str = "alphabeta") -> Bout:
+def play(spec: BoutSpec, curated: Path, cfg: Mapping[str, Any], search: str = "alphabeta",
+         progress: Callable[[float], None] | None = None) -> Bout:
     """Plan the bout ``spec`` on the curated tables with the planner section ``cfg``."""
     lib = _library(str(Path(curated).resolve()))
     rules: Rules = load_rules(cfg)
     return run_bout(lib, (style(cfg, spec.a), style(cfg, spec.b)), rules, spec.seconds,
-                    spec.seed, search=search, bout_id=spec.bout_id)
+                    spec.seed, search=search, bout_id=spec.bout_id, progress=progress)
 
 
 def bout_specs(params: Mapping[str, Any]) -> list[BoutSpec]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import copy
 import hashlib
+import io
 import os
 import subprocess
 import sys
@@ -78,7 +79,7 @@ def test_synthetic_takes_do_not_depend_on_the_cpus_vector_units(tmp_path, sort_k
 
 
 def test_progress_off_a_terminal_prints_done_elapsed_and_time_left():
-    console = Console(file=__import__("io").StringIO(), force_terminal=False, width=200)
+    console = Console(file=io.StringIO(), force_terminal=False, width=200)
     with StageProgress("experiments", 4, "bouts", console=console, every_s=0.0) as p:
         for k in range(4):
             p.advance(f"b{k}")
@@ -86,3 +87,13 @@ def test_progress_off_a_terminal_prints_done_elapsed_and_time_left():
     assert lines[0].startswith("experiments: 1/4 bouts, 0:00 elapsed, about 0:00 left")
     assert lines[-1] == "experiments: 4/4 bouts, 0:00 elapsed"
     assert len(lines) == 4  # one per bout at every_s=0, the last without an estimate
+
+
+def test_progress_reaches_a_count_of_units_never_past_the_total():
+    console = Console(file=io.StringIO(), force_terminal=False)
+    with StageProgress("bout x", 30, "s planned", console=console, every_s=1e9) as p:
+        p.reach(12)
+        assert p.done == 12 and p.left_s() is not None
+        p.reach(99)
+        assert p.done == 30
+    assert console.file.getvalue().strip() == "bout x: 30/30 s planned, 0:00 elapsed"
