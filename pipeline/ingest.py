@@ -191,7 +191,8 @@ def ingest_one(folder: Path, frames_dir: Path,
     take = load_take(folder)
     fighters = load_fighters(take, skeletons)
     table, notes = take_table(take, fighters)
-    write_table(quantised(table), Path(frames_dir) / f"{take.take_id}.parquet")
+    # t stays exact (frame * frame time): later stages turn it back into a frame rate
+    write_table(quantised(table, keep=("t",)), Path(frames_dir) / f"{take.take_id}.parquet")
     return table.num_rows, [w for ff in fighters.values() for w in ff.warnings] + notes
 
 

@@ -9,6 +9,7 @@ rounds it first, see ``pipeline.synth.body.feet``).
 from __future__ import annotations
 
 import os
+from collections.abc import Collection
 
 import pyarrow as pa
 import pyarrow.compute as pc
@@ -30,10 +31,13 @@ def pin_numeric_threads() -> None:
 DECIMALS = 6
 
 
-def quantised(table: pa.Table, decimals: int = DECIMALS) -> pa.Table:
-    """``table`` with every floating column rounded to ``decimals`` places (types kept)."""
+def quantised(table: pa.Table, decimals: int = DECIMALS, *,
+              columns: Collection[str] | None = None, keep: Collection[str] = ()) -> pa.Table:
+    """``table`` with its floating columns (or only ``columns``), except ``keep``, rounded to
+    ``decimals`` places, types kept."""
     for i, f in enumerate(table.schema):
-        if pa.types.is_floating(f.type):
+        if (pa.types.is_floating(f.type) and (columns is None or f.name in columns)
+                and f.name not in keep):
             rounded = pc.round(table.column(i).cast(pa.float64()), decimals)
             table = table.set_column(i, f, rounded.cast(f.type))
     return table

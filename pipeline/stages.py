@@ -49,7 +49,7 @@ def _fps(t: np.ndarray) -> float:
 
 
 def _features_of(path: Path, out_dir: Path) -> str:
-    write_table(quantised(take_features(pd.read_parquet(path))), out_dir / path.name)
+    write_table(quantised(take_features(pd.read_parquet(path)), keep=("t",)), out_dir / path.name)
     return path.stem
 
 

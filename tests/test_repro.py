@@ -32,6 +32,8 @@ def test_quantised_rounds_floats_and_keeps_every_type():
     assert q.column("y").to_pylist() == pytest.approx([1.234568, 0.0, 5.5], abs=1e-7)
     assert q.column("n").equals(t.column("n")) and q.column("s").equals(t.column("s"))
     # last-bit noise of the kind that differs between CPUs gives the same bytes
+    assert quantised(t, keep=("x",)).column("x").equals(t.column("x"))
+    assert quantised(t, columns=("y",)).column("x").equals(t.column("x"))
     noisy = pa.table({"x": pa.array([0.1234564999 * (1 + 4e-16)], pa.float64())})
     assert quantised(noisy).column("x").to_pylist() == [0.123456]
 

@@ -65,8 +65,10 @@ def generate_take(cfg: dict[str, Any], rng: np.random.Generator, tid: str, out: 
         root, euler = bodies.channels(me, hand, foot, body_cfg, rng)
         write_bvh(motion_from_channels(performers[f], root, euler, 1.0 / fps), folder / f"{f}.bvh")
     truth, responses = truth_tables(director, tid, fps, n)
-    write_table(quantised(truth), folder / "truth.parquet")
-    write_table(quantised(responses), folder / "truth_responses.parquet")  # sampled delays
+    write_table(truth, folder / "truth.parquet")  # times are frame / fps: exact anywhere
+    # the sampled delays come out of erf/exp, whose last bits vary with the CPU
+    write_table(quantised(responses, columns=("delay_s", "sampled_delay_s")),
+                folder / "truth_responses.parquet")
     write_take_yaml(folder, {"A": {"file": "A.bvh"}, "B": {"file": "B.bvh"}}, units="auto",
                     synthetic={"seed_stream": tid, "seconds": seconds, "fps": fps})
     return {"truth": truth, "responses": responses}
