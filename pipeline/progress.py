@@ -38,7 +38,8 @@ class StageProgress:
         if self.console.is_terminal:
             self._bar = Progress(
                 TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                TextColumn(unit), TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn(),
+                TextColumn(unit), TextColumn("elapsed"), TimeElapsedColumn(), TextColumn("left"),
+                TimeRemainingColumn(),
                 TextColumn("{task.fields[item]}"), console=self.console, transient=False)
             self._task = self._bar.add_task(name, total=self.total, item="")
 
