@@ -276,15 +276,15 @@ def summary(
         out.print(f"experiment {name}: {'holds' if c['holds'] else 'does not hold'}")
     if exp.get("played") is False:
         out.print("experiments: not played")
+    out.print(f"frames: {interim / 'frames'}/<take>.parquet; actions: {actions_path}; "
+              f"quality: {metrics_path}; delay plots: data/curated/plots/delays.html "
+              f"(or `dvc plots show`); experiments: {bouts_dir / 'experiments.html'}")
     if actions_path.exists():
         from planner.bouts import unplayable
 
         missing = unplayable(actions_path.parent)
         if missing:  # what is missing and what to do, last so it is what the user sees
             out.print(f"[bold yellow]missing:[/] {missing}", highlight=False)
-    out.print(f"frames: {interim / 'frames'}/<take>.parquet; actions: {actions_path}; "
-              f"quality: {metrics_path}; delay plots: data/curated/plots/delays.html "
-              f"(or `dvc plots show`); experiments: {bouts_dir / 'experiments.html'}")
 
 
 @app.command()
