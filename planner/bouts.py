@@ -63,7 +63,7 @@ def write_bout(bout: Bout, out: Path, raw: Path, curated: Path, blend_frames: in
 # What a bout needs of each fighter, by category (defenses are optional: without them a
 # fighter just never defends).
 NEEDED = {"idle": "guard", "attack": "attacks", "reaction": "reactions"}
-WHAT_TO_DO = ("label some in the app (`make app`), then rebuild (`dvc repro` or `make run`)")
+WHAT_TO_DO = "label some in the app (`make app`), then rebuild (`dvc repro` or `make run`)"
 
 
 def unplayable(curated: Path) -> str | None:
@@ -78,9 +78,9 @@ def unplayable(curated: Path) -> str | None:
     lacking: dict[tuple[str, ...], list[str]] = {}
     for fighter in ("A", "B"):
         mine = actions[actions["fighter"] == fighter]
-        # the planner starts and rests in the label 'guard', whatever else is idle
-        have = set(mine["category"]) - {"idle"} | ({"idle"} if (mine["label"] == "guard").any()
-                                                   else set())
+        have = set(mine["category"]) - {"idle"}
+        if (mine["label"] == "guard").any():  # the planner starts and rests in 'guard' itself
+            have.add("idle")
         gap = tuple(name for cat, name in NEEDED.items() if cat not in have)
         if gap:
             lacking.setdefault(gap, []).append(fighter)

@@ -68,3 +68,24 @@ def test_status_is_clean_and_a_second_repro_runs_nothing(project):
     repo, _ = project
     assert _sh(repo, str(BIN / "dvc"), "status", "-q").returncode == 0
     assert "Running stage" not in _repro(repo)
+
+
+@pytest.mark.parametrize(("rows", "expected"), [
+    ([("A", "guard", "idle"), ("A", "jab", "attack"), ("A", "head_hit", "reaction"),
+      ("B", "guard", "idle"), ("B", "cross", "attack"), ("B", "body_hit", "reaction")], None),
+    ([("A", "guard", "idle"), ("A", "jab", "attack"), ("A", "head_hit", "reaction"),
+      ("B", "guard", "idle"), ("B", "cross", "attack")], "fighter B has no labelled reactions"),
+    ([("A", "rest", "idle"), ("A", "jab", "attack"), ("A", "head_hit", "reaction"),
+      ("B", "cluster_03", "transition")],
+     "fighter A has no labelled guard; fighter B has no labelled guard, attacks or reactions"),
+])
+def test_unplayable_names_what_each_fighter_lacks(tmp_path, rows, expected):
+    from planner.bouts import unplayable
+
+    pd.DataFrame(rows, columns=["fighter", "label", "category"]).to_parquet(
+        tmp_path / "actions.parquet")
+    reason = unplayable(tmp_path)
+    if expected is None:
+        assert reason is None
+    else:
+        assert reason.startswith(expected + " yet: label some in the app")
