@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from planner.game import SIDES, BoutGame, Move, State
 from planner.library import ActionLibrary, load_library
@@ -12,6 +12,7 @@ from planner.search import Budget, Searcher, minimax
 from planner.styles import Rules, Style, load_rules, style
 
 SEARCHES = ("alphabeta", "minimax")
+ENGINES = ("compiled", "reference")  # the same game; compiled is planner.kernel (numba)
 _MAX_DEPTH = 64  # decisions; the horizon ends every line long before (actions last >= 0.1 s)
 
 
@@ -60,8 +61,25 @@ class Planner:
                               st.nodes, st.cutoffs, st.table_hits, st.depth, complete, st.seconds)
 
 
+class Decider(Protocol):
+    def decide(self, state: State) -> tuple[Move, Decision]: ...
+
+
+def make_planner(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
+                 search: str = "alphabeta", engine: str = "compiled") -> Decider:
+    """The planner of ``engine``: ``compiled`` (planner.compiled) or ``reference``."""
+    if engine == "reference":
+        return Planner(library, styles, rules, search)
+    if engine == "compiled":
+        from planner.compiled import CompiledPlanner
+
+        return CompiledPlanner(library, styles, rules, search)
+    raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+
+
 def planner_from_params(curated: Path, params: dict[str, Any], a: str, b: str,
-                        search: str = "alphabeta") -> Planner:
+                        search: str = "alphabeta", engine: str = "compiled") -> Decider:
     """A planner over the curated tables with styles ``a`` and ``b`` from params.yaml."""
     cfg = params.get("planner") or {}
-    return Planner(load_library(curated), (style(cfg, a), style(cfg, b)), load_rules(cfg), search)
+    return make_planner(load_library(curated), (style(cfg, a), style(cfg, b)), load_rules(cfg),
+                        search, engine)

@@ -51,6 +51,7 @@ class Rules:
     default_reaction: str
     budget_s: float
     budget_nodes: int
+    table_entries: int  # the compiled engine's transposition table (rounded up to 2**k)
 
 
 _STYLE_FIELDS = ("horizon_s", "range_m", "wl", "wf", "wc")  # and beam
@@ -133,4 +134,6 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
         default_reaction=str(cfg.get("default_reaction", "head_hit")),
         budget_s=_number("planner.budget.seconds", budget.get("seconds", 0)) or math.inf,
         budget_nodes=int(_number("planner.budget.nodes", budget.get("nodes"), positive=True)),
+        table_entries=int(_number("planner.budget.table_entries", budget.get("table_entries"),
+                                  positive=True)),
     )

@@ -1,0 +1,119 @@
+"""The compiled engine: the planner's searches run by planner.kernel over packed states.
+
+``CompiledPlanner`` answers like ``planner.decide.Planner`` (the reference): the same move,
+the same value to 1e-9 and, for alpha-beta, the same nodes, cutoffs, table hits and depth,
+because the kernel is the reference's search step by step. Its own buffers (a state per ply,
+candidates per ply, the bounded transposition table) are allocated once per planner.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner import kernel
+from planner.decide import Decision
+from planner.game import SIDES, BoutGame, Move, State
+from planner.library import ActionLibrary
+from planner.packed import pack_game, pack_state
+from planner.styles import Rules, Style
+
+_MAX_DEPTH = 64  # decisions, as the reference
+_PLIES = _MAX_DEPTH + 2
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One search: the value, the chosen label (None: no move) and what it cost."""
+
+    value: float
+    label: str | None
+    nodes: int
+    cutoffs: int
+    table_hits: int
+    depth: int
+    complete: bool
+    seconds: float
+
+
+class CompiledPlanner:
+    """Decides for whichever fighter's action ends next, like ``Planner``, compiled.
+
+    ``search``: ``alphabeta`` (ordering, table, iterative deepening under the node budget,
+    as the reference) or ``minimax``.
+    """
+
+    def __init__(self, library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
+                 search: str = "alphabeta") -> None:
+        from planner.decide import SEARCHES
+
+        if search not in SEARCHES:
+            raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}")
+        self.model = BoutGame(library, styles, rules)
+        self.search, self.rules = search, rules
+        self.packed = pack_game(self.model)
+        self._g = self.packed.arrays
+        n, m, width = len(self.packed.labels), self.packed.successors.shape[2], self.packed.width
+        self._stack = np.zeros((_PLIES, width))
+        self._w = (self._stack, np.zeros((_PLIES, m, kernel.N_CAND)), np.zeros((_PLIES, 2)),
+                   np.zeros((_PLIES, m), dtype=np.int64), np.zeros((_PLIES, m), dtype=np.int64),
+                   np.zeros(2 * m, dtype=np.bool_), np.zeros(1, dtype=np.int64),
+                   np.zeros(width))
+        size = 1 << max(int(rules.table_entries) - 1, 1).bit_length()  # a power of two
+        self._table = (np.zeros(size, dtype=np.uint64), np.zeros(size, dtype=np.int64),
+                       np.zeros(size, dtype=np.int64), np.zeros(size),
+                       np.zeros(size, dtype=np.int64), np.zeros(size, dtype=np.int64))
+        self._ctr = np.zeros(kernel.N_COUNTERS, dtype=np.int64)
+        self._n = n
+
+    def run(self, state: State, *, search: str | None = None, deepening: bool = True,
+            use_table: bool = True, nodes: int | None = None,
+            seconds: float | None = None) -> Outcome:
+        """One decision's search from ``state`` with the decider's horizon and beam.
+        ``nodes``/``seconds`` default to the rules' budget (``nodes=0``: unlimited)."""
+        search = search or self.search
+        side = BoutGame.side(state)
+        self._stack[0] = pack_state(state, self._n)
+        t0 = time.perf_counter()
+        budget_s = self.rules.budget_s if seconds is None else seconds
+        ctl = np.array([state.t + self.model.styles[side].horizon_s, side,
+                        t0 + budget_s if math.isfinite(budget_s) and budget_s > 0 else math.inf])
+        ctr = self._ctr
+        gen = ctr[kernel.N_GEN] + 1
+        ctr[:] = 0
+        ctr[kernel.N_GEN], ctr[kernel.N_USE_TABLE] = gen, use_table
+        budget = self.rules.budget_nodes if nodes is None else nodes
+        ctr[kernel.N_BUDGET] = budget if budget > 0 else 2**62
+        if search == "minimax":
+            value = kernel.minimax(self._w, self._g, self._table, ctl, ctr, 0, _MAX_DEPTH)
+            return Outcome(value, self._label(side, int(self._w[6][0])), int(ctr[kernel.N_NODES]),
+                           0, 0, int(ctr[kernel.N_DEEPEST]), True, time.perf_counter() - t0)
+        out = np.zeros(7)
+        done = kernel.deepen(self._w, self._g, self._table, ctl, ctr, out, _MAX_DEPTH,
+                             deepening)
+        seconds_used = time.perf_counter() - t0
+        if not done:  # not even depth 1 fitted: the first legal move, as the reference
+            kernel.first_move(self._w, self._g, ctl)
+            return Outcome(state.score, self._label(side, 0), 0, 0, 0, 0, False, seconds_used)
+        return Outcome(float(out[0]), self._label(side, int(out[1])), int(out[2]), int(out[3]),
+                       int(out[4]), int(out[5]), bool(out[6]), seconds_used)
+
+    def _label(self, side: int, position: int) -> str | None:
+        """The label of the move at ``position`` in the root's move list."""
+        if position < 0:
+            return None
+        j = int(self._w[3][0, position])
+        cur = int(self._stack[0, kernel.BODY + kernel.BODY_WIDTH * side + kernel.LABEL])
+        return self.packed.labels[int(self.packed.successors[side, cur, j])]
+
+    def decide(self, state: State) -> tuple[Move, Decision]:
+        result = self.run(state)
+        if result.label is None:
+            raise RuntimeError(f"no move found at t={state.t:.3f} s")
+        move = self.model.for_decision(state).choose(state, result.label)
+        return move, Decision(SIDES[BoutGame.side(state)], state.t, result.label, result.value,
+                              result.nodes, result.cutoffs, result.table_hits, result.depth,
+                              result.complete, result.seconds)

@@ -1,0 +1,675 @@
+"""The compiled game core: ``BoutGame``'s rules and ``Searcher``'s alpha-beta over packed rows.
+
+Everything numba compiles lives in this one module: numba's on-disk cache (``cache=True``)
+checks only the source file of the function it caches, so a compiled callee in another module
+could change without its callers being recompiled.
+
+The arithmetic follows planner.game operation by operation (the same sums in the same order),
+so values agree with the reference to the last bits but for ``exp``: numpy's SIMD ``exp`` and
+the C library's differ by an ulp now and then, which is why equality is checked within 1e-9.
+``math.hypot`` is CPython's own algorithm, so it is written out here (C's hypot differs).
+
+A state is one float64 row (layout below, packing in planner.packed); a search keeps one row
+per ply in ``stack`` and one set of candidate moves per ply, so nothing is allocated while it
+runs. The transposition table is bounded: ``keys``/``gens``/... arrays of a fixed size, a
+64-bit hash of the row as key, slots reused by later decisions through a generation number.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numba
+import numpy as np
+from numba import njit
+
+INF = math.inf
+PI = math.pi
+TWO_PI = 2 * math.pi
+
+# Row layout: SCORE, then a Body's fields at BODY + 13 * side, then usage at USAGE + n * side.
+SCORE, BODY, BODY_WIDTH = 0, 1, 13
+LABEL, START, END, X0, Z0, YAW0, X1, Z1, YAW1, IMPACT, DAMAGE, HITS, DEFENSES = range(13)
+USAGE = BODY + 2 * BODY_WIDTH
+# kind[side, label, field]
+K_DURATION, K_DX, K_DZ, K_DYAW, K_IMPACT, K_REACH, K_DAMAGE, K_REACTION, K_STRIKE = range(9)
+# move[side, label, j, field]: the j-th successor as BoutGame._choices_table has it
+M_BRIDGE, M_DURATION, M_DX, M_DZ, M_DYAW, M_IMPACT, M_REACH, M_DAMAGE = range(8)
+# style[side, field]
+S_HORIZON, S_RANGE, S_WL, S_WF, S_WC = range(5)
+# rules[field]
+(R_MIN_SEP, R_MIN_SEP_SQ, R_MAX_TURN, R_COS_BACK, R_LAND, R_REACH_SOFT, R_RANGE_SD, R_FACE,
+ R_OVERLAP, R_DURATION_COST, R_USAGE_COST) = range(11)
+# cand[ply, j, field]: one decision's candidates
+C_END, C_EX, C_EZ, C_EYAW, C_D, C_COS, C_GAIN, C_RANK, C_IMPACT = range(9)
+N_CAND = 9
+# meta[ply, field]: the decision's time and the mover's heading after re-facing
+T_TIME, T_YAW = range(2)
+# ctl[field] (float64): the searched decision
+CTL_HORIZON_END, CTL_ROOT_SIDE, CTL_DEADLINE = range(3)
+# ctr[field] (int64): what a search did, and its limits
+(N_NODES, N_LEAVES, N_CUTOFFS, N_TABLE_HITS, N_CUTS, N_BUDGET, N_OUT, N_GEN, N_DEEPEST,
+ N_USE_TABLE) = range(10)
+N_COUNTERS = 10
+EXACT, LOWER, UPPER = 0, 1, 2
+WHOLE = 2**62  # table depth of a subtree searched to its end
+PROBE = 8  # slots tried per key before the shallowest is replaced
+
+
+# -- geometry (planner.game's position, _at, _wrap, _geom and facing_error)
+
+@njit(cache=True)
+def _wrap(angle: float) -> float:
+    return (angle + PI) % TWO_PI - PI
+
+
+@njit(cache=True)
+def _npmax(a: float, b: float) -> float:
+    return a if a >= b else b  # numpy.maximum on finite numbers
+
+
+@njit(cache=True)
+def _npmin(a: float, b: float) -> float:
+    return a if a <= b else b
+
+
+@njit(cache=True)
+def _position(row, b: int, t: float):  # type: ignore[no-untyped-def]
+    """(x, z, yaw) of the body at row offset ``b`` at time ``t`` (game.position)."""
+    span = row[b + END] - row[b + START]
+    f = 1.0 if span <= 0 else min(max((t - row[b + START]) / span, 0.0), 1.0)
+    return (row[b + X0] + (row[b + X1] - row[b + X0]) * f,
+            row[b + Z0] + (row[b + Z1] - row[b + Z0]) * f,
+            row[b + YAW0] + (row[b + YAW1] - row[b + YAW0]) * f)
+
+
+@njit(cache=True)
+def _at(row, b: int, t: float):  # type: ignore[no-untyped-def]
+    """(x, z) as game._at has it (the end point itself for an empty span)."""
+    span = row[b + END] - row[b + START]
+    if span <= 0:
+        return row[b + X1] + 0.0 * t, row[b + Z1] + 0.0 * t
+    f = _npmin(_npmax((t - row[b + START]) / span, 0.0), 1.0)
+    return (row[b + X0] + (row[b + X1] - row[b + X0]) * f,
+            row[b + Z0] + (row[b + Z1] - row[b + Z0]) * f)
+
+
+@njit(cache=True)
+def _geom(reach: float, ax: float, az: float, ayaw: float, vx: float, vz: float,
+          soft: float) -> float:
+    rx, rz = vx - ax, vz - az
+    dd = np.sqrt(rx * rx + rz * rz)
+    inside = _npmin(_npmax(1.0 - (dd - reach) / soft, 0.0), 1.0)
+    aim = (rx * np.sin(ayaw) + rz * np.cos(ayaw)) / _npmax(dd, 1e-9)
+    return inside * _npmax(aim, 0.0)
+
+
+@njit(cache=True)
+def _dl_mul(x: float, y: float):  # type: ignore[no-untyped-def]
+    """x * y as an exact pair (Dekker's split product, CPython 3.11's dl_mul)."""
+    t = x * 134217729.0
+    xh = t - (t - x)
+    xl = x - xh
+    t = y * 134217729.0
+    yh = t - (t - y)
+    yl = y - yh
+    p = xh * yh
+    q = xh * yl + xl * yh
+    z = p + q
+    return z, p - z + q + xl * yl
+
+
+@njit(cache=True)
+def pyhypot(x: float, y: float) -> float:
+    """Python's math.hypot of two finite numbers (CPython's vector_norm)."""
+    a, b = abs(x), abs(y)
+    top = a if a > b else b
+    if top == 0.0:
+        return top
+    _, top_e = math.frexp(top)
+    scale = math.ldexp(1.0, -top_e)
+    csum, frac1, frac2 = 1.0, 0.0, 0.0
+    for v in (a, b):
+        s = v * scale
+        hi, lo = _dl_mul(s, s)
+        sm = csum + hi
+        frac2 += (csum - sm) + hi
+        csum = sm
+        frac1 += lo
+    h = np.sqrt(csum - 1.0 + (frac1 + frac2))
+    hi, lo = _dl_mul(-h, h)
+    sm = csum + hi
+    frac2 += (csum - sm) + hi
+    csum = sm
+    frac1 += lo
+    s = csum - 1.0 + (frac1 + frac2)
+    h += s / (2.0 * h)
+    return h / scale
+
+
+# -- temporal expansion (BoutGame._body, _chance, _resolve, _advance, _child)
+
+@njit(cache=True)
+def _start_body(row, b: int, kind, side: int, label: int, t: float, x: float, z: float,
+                yaw: float) -> None:
+    """BoutGame._body into the row at offset ``b`` (damage, hits, defenses, usage kept)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dz = kind[side, label, K_DX], kind[side, label, K_DZ]
+    row[b + LABEL] = label
+    row[b + START] = t
+    row[b + END] = t + kind[side, label, K_DURATION]
+    row[b + X0], row[b + Z0], row[b + YAW0] = x, z, yaw
+    row[b + X1] = x + c * dx + s * dz
+    row[b + Z1] = z - s * dx + c * dz
+    row[b + YAW1] = yaw + kind[side, label, K_DYAW]
+    row[b + IMPACT] = t + kind[side, label, K_IMPACT]
+
+
+@njit(cache=True)
+def _chance(row, att: int, vic: int, reach: float, t: float, answer, latest, soft: float):  # type: ignore[no-untyped-def]
+    ax, az, ayaw = _position(row, att, t)
+    vx, vz, _ = _position(row, vic, t)
+    d = pyhypot(vx - ax, vz - az)
+    if d <= reach:
+        geom = 1.0
+    else:
+        g = 1.0 - (d - reach) / soft
+        geom = g if g > 0.0 else 0.0
+    if geom > 0.0:
+        c = math.cos(abs(_wrap(math.atan2(vx - ax, vz - az) - ayaw)))
+        geom *= c if c > 0.0 else 0.0
+    stop = 0.0
+    if row[vic + START] <= t < row[vic + END]:
+        al, vl = int(row[att + LABEL]), int(row[vic + LABEL])
+        s = answer[al, vl]
+        if s != 0.0 and row[vic + START] - row[att + START] <= latest[al, vl] + 1e-9:
+            stop = s
+    return geom * (1.0 - stop), geom
+
+
+@njit(cache=True)
+def resolve(row, side: int, ti: float, landed_by, g) -> bool:  # type: ignore[no-untyped-def]
+    """A strike of ``side`` at ``ti`` against what the victim does then (BoutGame._resolve).
+    ``landed_by`` < 0: the planner's model (lands when likely enough); else a drawn number
+    in [0, 1) (the world: lands when below the chance). Returns whether it landed."""
+    kind, answer, latest, reaction, style, rules = g[0], g[5], g[6], g[7], g[8], g[10]
+    att, vic = BODY + BODY_WIDTH * side, BODY + BODY_WIDTH * (1 - side)
+    alab, vlab = int(row[att + LABEL]), int(row[vic + LABEL])
+    p, geom = _chance(row, att, vic, kind[side, alab, K_REACH], ti, answer, latest,
+                      rules[R_REACH_SOFT])
+    dmg = kind[side, alab, K_DAMAGE]
+    gain_att = style[side, S_WF] * p * dmg
+    gain_def = style[1 - side, S_WF] * (geom - p) * dmg
+    if landed_by < 0:
+        landed = p > 0.0 and p >= rules[R_LAND]
+    else:
+        landed = p > 0.0 and landed_by < p
+    row[att + IMPACT] = INF
+    if landed:
+        row[att + HITS] += 1.0
+    if landed and kind[1 - side, vlab, K_REACTION] == 0.0:  # cut: a forced reaction
+        vx, vz, vyaw = _position(row, vic, ti)
+        _start_body(row, vic, kind, 1 - side, reaction[1 - side, alab], ti, vx, vz, vyaw)
+        row[vic + DAMAGE] = row[vic + DAMAGE] + p * dmg
+        row[vic + IMPACT] = INF
+    else:
+        row[vic + DAMAGE] = row[vic + DAMAGE] + p * dmg
+        if geom > p:
+            row[vic + DEFENSES] += 1.0
+    row[SCORE] = row[SCORE] + (1.0 if side == 0 else -1.0) * (gain_att - gain_def)
+    return landed
+
+
+@njit(cache=True)
+def advance(row, g) -> None:  # type: ignore[no-untyped-def]
+    """Resolve every strike that lands before the next decision, in time order (model)."""
+    a, b = BODY, BODY + BODY_WIDTH
+    while True:
+        t_dec = min(row[a + END], row[b + END])
+        ti = min(row[a + IMPACT], row[b + IMPACT])
+        if ti > t_dec or ti == INF:
+            return
+        resolve(row, 0 if row[a + IMPACT] <= row[b + IMPACT] else 1, ti, -1.0, g)
+
+
+@njit(cache=True)
+def side_of(row) -> int:
+    return 0 if row[BODY + END] <= row[BODY + BODY_WIDTH + END] else 1
+
+
+@njit(cache=True)
+def time_of(row) -> float:
+    return min(row[BODY + END], row[BODY + BODY_WIDTH + END])
+
+
+# -- a decision's moves (BoutGame._candidates, _screen, order)
+
+@njit(cache=True)
+def candidates(row, side: int, g, cand, meta, ply: int, n_labels: int) -> int:  # type: ignore[no-untyped-def]
+    """Every action ``side`` may start when its current one ends, into cand[ply]; returns
+    how many."""
+    succ, n_succ, move, any_strike, answer, latest, style, rules = (
+        g[1], g[2], g[3], g[4], g[5], g[6], g[8], g[10])
+    me, o = BODY + BODY_WIDTH * side, BODY + BODY_WIDTH * (1 - side)
+    cur = int(row[me + LABEL])
+    t = row[me + END]
+    ox, oz, _ = _position(row, o, t)
+    turn = _wrap(math.atan2(ox - row[me + X1], oz - row[me + Z1]) - row[me + YAW1])
+    mt = rules[R_MAX_TURN]
+    yaw = row[me + YAW1] + max(-mt, min(mt, turn))
+    c, s = math.cos(yaw), math.sin(yaw)
+    meta[ply, T_TIME], meta[ply, T_YAW] = t, yaw
+    x1, z1 = row[me + X1], row[me + Z1]
+    range_m, wl, wf, wc = style[side, S_RANGE], style[side, S_WL], style[side, S_WF], style[
+        side, S_WC]
+    sd, face, overlap, sep = rules[R_RANGE_SD], rules[R_FACE], rules[R_OVERLAP], rules[R_MIN_SEP]
+    dcost, ucost, soft = rules[R_DURATION_COST], rules[R_USAGE_COST], rules[R_REACH_SOFT]
+    strikes = any_strike[side, cur]
+    olab = int(row[o + LABEL])
+    o_start, o_end = row[o + START], row[o + END]
+    n = n_succ[side, cur]
+    for j in range(n):
+        lb = succ[side, cur, j]
+        mv = move[side, cur, j]
+        begin = t + mv[M_BRIDGE]
+        end = begin + mv[M_DURATION]
+        total = end - t
+        ex = x1 + c * mv[M_DX] + s * mv[M_DZ]
+        ez = z1 - s * mv[M_DX] + c * mv[M_DZ]
+        eyaw = yaw + mv[M_DYAW]
+        oex, oez = _at(row, o, end)
+        rx, rz = oex - ex, oez - ez
+        d = np.sqrt(rx * rx + rz * rz)
+        cos_err = (rx * np.sin(eyaw) + rz * np.cos(eyaw)) / _npmax(d, 1e-9)
+        q = (d - range_m) / sd
+        loc = np.exp(-(q * q)) + face * cos_err
+        loc -= overlap * _npmax(sep - d, 0.0) / sep
+        usage = row[USAGE + n_labels * side + lb]
+        control = -(dcost * total + ucost * usage)
+        gain = wc * control + wl * loc * total
+        impact = begin + mv[M_IMPACT]
+        prospect = 0.0
+        if strikes:
+            f = (impact - t) / total
+            vx, vz = _at(row, o, impact)
+            geom = _geom(mv[M_REACH], x1 + (ex - x1) * f, z1 + (ez - z1) * f,
+                         yaw + mv[M_DYAW] * f, vx, vz, soft)
+            stop = answer[lb, olab] if (o_start <= impact and impact < o_end
+                                        and o_start - t <= latest[lb, olab]) else 0.0
+            prospect = wf * geom * (1.0 - stop) * mv[M_DAMAGE]
+        out = cand[ply, j]
+        out[C_END], out[C_EX], out[C_EZ], out[C_EYAW] = end, ex, ez, eyaw
+        out[C_D], out[C_COS], out[C_GAIN] = d, cos_err, gain
+        out[C_RANK] = wl * loc + wc * control + prospect
+        out[C_IMPACT] = impact
+    return n
+
+
+@njit(cache=True)
+def screen(row, side: int, g, cand, meta, ply: int, n: int, width: int, keep, out) -> int:  # type: ignore[no-untyped-def]
+    """The candidates that survive pruning and the beam, in label order, into ``out``;
+    returns how many (BoutGame._screen)."""
+    kind, succ, answer, latest, rules = g[0], g[1], g[5], g[6], g[10]
+    me, o = BODY + BODY_WIDTH * side, BODY + BODY_WIDTH * (1 - side)
+    cur = int(row[me + LABEL])
+    t = meta[ply, T_TIME]
+    x1, z1 = row[me + X1], row[me + Z1]
+    sep, sep_sq = rules[R_MIN_SEP], rules[R_MIN_SEP_SQ]
+    any_keep = False
+    for j in range(n):
+        cj = cand[ply, j]
+        mid = (t + cj[C_END]) / 2
+        omx, omz = _at(row, o, mid)
+        mx, mz = omx - (x1 + cj[C_EX]) / 2, omz - (z1 + cj[C_EZ]) / 2
+        k = (cj[C_COS] >= rules[R_COS_BACK]) and (cj[C_D] >= sep) and (mx * mx + mz * mz
+                                                                          >= sep_sq)
+        keep[j] = k
+        any_keep |= k
+    o_impact = row[o + IMPACT]
+    if t < o_impact < INF:  # ignoring an incoming strike: drop moves under which it lands
+        olab = int(row[o + LABEL])
+        ax, az, ayaw = _position(row, o, o_impact)
+        reach, soft, land = kind[1 - side, olab, K_REACH], rules[R_REACH_SOFT], rules[R_LAND]
+        o_start = row[o + START]
+        avoid = False
+        for j in range(n):
+            cj = cand[ply, j]
+            lb = succ[side, cur, j]
+            f = _npmin((o_impact - t) / (cj[C_END] - t), 1.0)
+            geom = _geom(reach, ax, az, ayaw, x1 + (cj[C_EX] - x1) * f,
+                         z1 + (cj[C_EZ] - z1) * f, soft)
+            stop = answer[olab, lb] if (o_impact < cj[C_END]
+                                        and t - o_start <= latest[olab, lb]) else 0.0
+            lands = geom * (1.0 - stop) >= land
+            keep[n + j] = lands
+            avoid |= keep[j] and not lands
+        if avoid:
+            any_keep = False
+            for j in range(n):
+                keep[j] = keep[j] and not keep[n + j]
+                any_keep |= keep[j]
+    count = 0
+    for j in range(n):
+        if keep[j] or not any_keep:  # a fighter always has a move
+            out[count] = j
+            count += 1
+    if count > width:  # the beam: best immediate effect first, ties to the earlier label
+        for a in range(1, count):  # insertion sort by rank, stable
+            v = out[a]
+            r = cand[ply, v, C_RANK]
+            b = a - 1
+            while b >= 0 and cand[ply, out[b], C_RANK] < r:
+                out[b + 1] = out[b]
+                b -= 1
+            out[b + 1] = v
+        count = width
+        out[:count].sort()
+    return count
+
+
+@njit(cache=True)
+def play(stack, ply: int, side: int, j: int, g, cand, meta, n_labels: int) -> None:
+    """The child of stack[ply] by candidate ``j`` into stack[ply + 1] (BoutGame._child)."""
+    kind, succ = g[0], g[1]
+    src, dst = stack[ply], stack[ply + 1]
+    dst[:] = src
+    me = BODY + BODY_WIDTH * side
+    lb = succ[side, int(src[me + LABEL]), j]
+    cj = cand[ply, j]
+    dst[USAGE + n_labels * side + lb] += 1.0
+    dst[me + LABEL] = lb
+    dst[me + START] = src[me + END]
+    dst[me + END] = cj[C_END]
+    dst[me + X0], dst[me + Z0], dst[me + YAW0] = src[me + X1], src[me + Z1], meta[ply, T_YAW]
+    dst[me + X1], dst[me + Z1], dst[me + YAW1] = cj[C_EX], cj[C_EZ], cj[C_EYAW]
+    dst[me + IMPACT] = cj[C_IMPACT] if kind[side, lb, K_IMPACT] < INF else INF
+    dst[SCORE] = src[SCORE] + (1.0 if side == 0 else -1.0) * cj[C_GAIN]
+    advance(dst, g)
+
+
+@njit(cache=True)
+def expand(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
+    """The moves of stack[ply] (candidate indices in label order) into moves[ply]."""
+    stack, cand, meta, moves, keep = w[0], w[1], w[2], w[3], w[5]
+    beam = g[9]
+    row = stack[ply]
+    side = side_of(row)
+    n_labels = (stack.shape[1] - USAGE) // 2
+    n = candidates(row, side, g, cand, meta, ply, n_labels)
+    root = int(ctl[CTL_ROOT_SIDE])
+    width = beam[root, min(ply, beam.shape[1] - 1)]
+    return screen(row, side, g, cand, meta, ply, n, width, keep, moves[ply])
+
+
+@njit(cache=True)
+def order_moves(w, ply: int, count: int, first: int) -> None:
+    """order[ply]: positions in moves[ply], best immediate effect first (stable), the
+    table's best move (``first`` >= 0) ahead of all (Searcher._ordered with BoutGame.order)."""
+    cand, moves, order = w[1], w[3], w[4]
+    o = order[ply]
+    for a in range(count):
+        r = cand[ply, moves[ply, a], C_RANK]
+        b = a - 1
+        while b >= 0 and cand[ply, moves[ply, o[b]], C_RANK] < r:
+            o[b + 1] = o[b]
+            b -= 1
+        o[b + 1] = a
+    if 0 <= first < count:
+        at = 0
+        while o[at] != first:
+            at += 1
+        while at > 0:
+            o[at] = o[at - 1]
+            at -= 1
+        o[0] = first
+
+
+# -- the transposition table
+
+@njit(cache=True)
+def state_key(row, scratch) -> np.uint64:  # type: ignore[no-untyped-def]
+    """A 64-bit hash of the whole row (-0.0 counted as 0.0, as tuples compare them)."""
+    for i in range(row.shape[0]):
+        scratch[i] = row[i] + 0.0
+    bits = scratch.view(np.uint64)
+    h = np.uint64(0x243F6A8885A308D3)
+    for i in range(bits.shape[0]):
+        h ^= bits[i]
+        h *= np.uint64(0x9E3779B97F4A7C15)
+        h ^= h >> np.uint64(31)
+    h ^= h >> np.uint64(33)
+    h *= np.uint64(0xFF51AFD7ED558CCD)
+    h ^= h >> np.uint64(33)
+    return h
+
+
+@njit(cache=True)
+def _slot(t, key, gen: int) -> int:  # type: ignore[no-untyped-def]
+    """The slot holding ``key`` in this generation, or -1."""
+    keys, gens = t[0], t[1]
+    mask = keys.shape[0] - 1
+    i = np.int64(key & np.uint64(mask))
+    for _ in range(PROBE):
+        if gens[i] == gen and keys[i] == key:
+            return i
+        i = (i + 1) & mask
+    return -1
+
+
+@njit(cache=True)
+def _store(t, key, gen: int, depth: int, value: float, flag: int, best: int) -> None:  # type: ignore[no-untyped-def]
+    keys, gens, depths, values, flags, bests = t
+    mask = keys.shape[0] - 1
+    i = np.int64(key & np.uint64(mask))
+    pick, pick_depth = -1, WHOLE + 1
+    for _ in range(PROBE):
+        if gens[i] != gen or keys[i] == key:
+            pick = i
+            break
+        if depths[i] < pick_depth:  # full window: the shallowest entry makes room
+            pick, pick_depth = i, depths[i]
+        i = (i + 1) & mask
+    keys[pick], gens[pick], depths[pick] = key, gen, depth
+    values[pick], flags[pick], bests[pick] = value, flag, best
+
+
+# -- the searches (planner.search's minimax and Searcher, node for node)
+
+@njit(cache=True)
+def _clock() -> float:
+    with numba.objmode(now="float64"):
+        now = time.perf_counter()
+    return now
+
+
+@njit(cache=True)
+def _tick(ctr, ctl) -> bool:  # type: ignore[no-untyped-def]
+    """Count a node; True when the budget is spent (the search then unwinds)."""
+    ctr[N_NODES] += 1
+    if ctr[N_NODES] >= ctr[N_BUDGET]:
+        ctr[N_OUT] = 1
+    elif ctl[CTL_DEADLINE] < INF and ctr[N_NODES] % 256 == 0 and _clock() >= ctl[
+            CTL_DEADLINE]:
+        ctr[N_OUT] = 1
+    return ctr[N_OUT] != 0
+
+
+@njit(cache=True)
+def _terminal(row, ctl) -> bool:  # type: ignore[no-untyped-def]
+    return time_of(row) >= ctl[CTL_HORIZON_END] - 1e-9
+
+
+@njit(cache=True)
+def minimax(w, g, t, ctl, ctr, ply: int, depth: int) -> float:  # type: ignore[no-untyped-def]
+    """Plain minimax to ``depth``; the root's best move (position in moves[0]) goes to
+    ctr[N_DEEPEST + ...] via w[6]."""
+    stack = w[0]
+    ctr[N_NODES] += 1
+    row = stack[ply]
+    if depth == 0 or _terminal(row, ctl):
+        ctr[N_LEAVES] += 1
+        if ply > ctr[N_DEEPEST]:
+            ctr[N_DEEPEST] = ply
+        return row[SCORE]
+    side = side_of(row)
+    count = expand(w, g, ctl, ply)
+    n_labels = (stack.shape[1] - USAGE) // 2
+    best, best_at = -INF if side == 0 else INF, -1
+    for a in range(count):
+        play(stack, ply, side, w[3][ply, a], g, w[1], w[2], n_labels)
+        v = minimax(w, g, t, ctl, ctr, ply + 1, depth - 1)
+        if (side == 0 and v > best) or (side == 1 and v < best):
+            best, best_at = v, a
+    if ply == 0:
+        w[6][0] = best_at
+    return best
+
+
+@njit(cache=True)
+def alphabeta(w, g, t, ctl, ctr, ply: int, depth: int, alpha: float, beta: float) -> float:  # type: ignore[no-untyped-def]
+    """Searcher._ab on stack[ply]."""
+    stack = w[0]
+    if _tick(ctr, ctl):
+        return 0.0
+    row = stack[ply]
+    if _terminal(row, ctl):
+        ctr[N_LEAVES] += 1
+        return row[SCORE]
+    if depth == 0:
+        ctr[N_LEAVES] += 1
+        ctr[N_CUTS] += 1
+        return row[SCORE]
+    use_table = ctr[N_USE_TABLE] != 0
+    gen = ctr[N_GEN]
+    key = state_key(row, w[7]) if use_table else np.uint64(0)
+    first = -1
+    if use_table:
+        at = _slot(t, key, gen)
+        if at >= 0:
+            d_entry, v, flag = t[2][at], t[3][at], t[4][at]
+            if d_entry >= depth and (flag == EXACT or (flag == LOWER and v >= beta)
+                                     or (flag == UPPER and v <= alpha)):
+                ctr[N_TABLE_HITS] += 1
+                if d_entry < WHOLE:
+                    ctr[N_CUTS] += 1
+                return v
+            first = t[5][at]
+    side = side_of(row)
+    count = expand(w, g, ctl, ply)
+    n_labels = (stack.shape[1] - USAGE) // 2
+    if use_table:
+        order_moves(w, ply, count, first)
+    else:
+        order_moves(w, ply, count, -1)
+    a0, b0, cuts0 = alpha, beta, ctr[N_CUTS]
+    best, best_at = -INF if side == 0 else INF, -1
+    for k in range(count):
+        a = w[4][ply, k]
+        play(stack, ply, side, w[3][ply, a], g, w[1], w[2], n_labels)
+        v = alphabeta(w, g, t, ctl, ctr, ply + 1, depth - 1, alpha, beta)
+        if ctr[N_OUT] != 0:
+            return 0.0
+        if (side == 0 and v > best) or (side == 1 and v < best):
+            best, best_at = v, a
+        if side == 0:
+            alpha = max(alpha, best)
+        else:
+            beta = min(beta, best)
+        if alpha >= beta:
+            if k + 1 < count:
+                ctr[N_CUTOFFS] += 1
+            break
+    if use_table:
+        flag = EXACT
+        if best <= a0:
+            flag = UPPER
+        elif best >= b0:
+            flag = LOWER
+        _store(t, key, gen, depth if ctr[N_CUTS] > cuts0 else WHOLE, best, flag, best_at)
+    return best
+
+
+@njit(cache=True)
+def root(w, g, t, ctl, ctr, depth: int) -> float:  # type: ignore[no-untyped-def]
+    """Searcher._root on stack[0]: ties go to the move listed first, whatever the order;
+    the best move's position in moves[0] goes to w[6][0] (-1: none)."""
+    stack = w[0]
+    w[6][0] = -1
+    if _tick(ctr, ctl):
+        return 0.0
+    row = stack[0]
+    term = _terminal(row, ctl)
+    if depth == 0 or term:
+        ctr[N_LEAVES] += 1
+        if depth == 0 and not term:
+            ctr[N_CUTS] += 1
+        return row[SCORE]
+    use_table = ctr[N_USE_TABLE] != 0
+    gen = ctr[N_GEN]
+    key = state_key(row, w[7]) if use_table else np.uint64(0)
+    first = -1
+    if use_table:
+        at = _slot(t, key, gen)
+        if at >= 0:
+            first = t[5][at]
+    side = side_of(row)
+    count = expand(w, g, ctl, 0)
+    n_labels = (stack.shape[1] - USAGE) // 2
+    order_moves(w, 0, count, first if use_table else -1)
+    alpha, beta = -INF, INF
+    best_at, best = -1, -INF if side == 0 else INF
+    for k in range(count):
+        a = w[4][0, k]
+        play(stack, 0, side, w[3][0, a], g, w[1], w[2], n_labels)
+        if best_at < 0:
+            v = alphabeta(w, g, t, ctl, ctr, 1, depth - 1, alpha, beta)
+        elif side == 0:
+            lo = np.nextafter(best, -INF) if a < best_at else best
+            v = alphabeta(w, g, t, ctl, ctr, 1, depth - 1, lo, beta)
+        else:
+            hi = np.nextafter(best, INF) if a < best_at else best
+            v = alphabeta(w, g, t, ctl, ctr, 1, depth - 1, alpha, hi)
+        if ctr[N_OUT] != 0:
+            return 0.0
+        if side == 0:
+            better = v > best or (v == best and a < best_at)
+        else:
+            better = v < best or (v == best and a < best_at)
+        if best_at < 0 or better:
+            best_at, best = a, v
+        if side == 0:
+            alpha = max(alpha, best)
+        else:
+            beta = min(beta, best)
+    if use_table:
+        _store(t, key, gen, depth, best, EXACT, best_at)
+    w[6][0] = best_at
+    return best
+
+
+@njit(cache=True)
+def deepen(w, g, t, ctl, ctr, out, max_depth: int, deepening: bool) -> int:  # type: ignore[no-untyped-def]
+    """Searcher.iterate and best: depths 1, 2, ... (or ``max_depth`` at once) until the
+    budget runs out or a search reaches the horizon on every line. ``out`` gets, for the
+    deepest completed search: value, move position, nodes, cutoffs, table hits, depth,
+    complete. Returns the number of completed searches."""
+    done = 0
+    for depth in range(1 if deepening else max_depth, max_depth + 1):
+        ctr[N_CUTS] = 0
+        value = root(w, g, t, ctl, ctr, depth)
+        if ctr[N_OUT] != 0:
+            break
+        done += 1
+        complete = ctr[N_CUTS] == 0
+        out[0], out[1], out[2] = value, w[6][0], ctr[N_NODES]
+        out[3], out[4], out[5], out[6] = ctr[N_CUTOFFS], ctr[N_TABLE_HITS], depth, complete
+        if complete or w[6][0] < 0:
+            break
+    return done
+
+
+@njit(cache=True)
+def first_move(w, g, ctl) -> int:  # type: ignore[no-untyped-def]
+    """The moves of stack[0]; returns how many (the fallback when no search completed)."""
+    return expand(w, g, ctl, 0)
