@@ -386,6 +386,7 @@ def bout(
     seconds: Annotated[float, typer.Option(help="length of the bout")] = 30.0,
     seed: Annotated[int, typer.Option(help="the bout's seed (strike outcomes, start distance)")] = 0,
     search: Annotated[str, typer.Option(help="alphabeta or minimax")] = "alphabeta",
+    engine: Annotated[str, typer.Option(help="compiled or reference (the same bout)")] = "compiled",
     tables: Annotated[Path, typer.Option("--tables", help="curated tables")] = Path("data/curated"),
     raw: Annotated[Path, typer.Option(help="source take folders (for the BVH clips)")] = Path(
         "data/raw"),
@@ -400,7 +401,7 @@ def bout(
     cfg = section(doc, "planner")
     blend = int(section(doc, "graph").get("blend_frames", 6))
     with console.status(f"planning {a} vs {b}, {seconds:g} s"):
-        result = play(BoutSpec(out.name, a, b, seconds, seed), tables, cfg, search)
+        result = play(BoutSpec(out.name, a, b, seconds, seed), tables, cfg, search, engine)
     with console.status("stitching the motion"):
         summary = write_bout(result, out, raw, tables, blend, html)
     console.print(f"bout {a} vs {b}: hits A {summary['hits']['A']} B {summary['hits']['B']}, "
@@ -437,6 +438,7 @@ def experiments(
         "data/bouts"),
     bouts_per_matchup: Annotated[int | None, typer.Option(
         "--bouts", help="default: experiments.bouts")] = None,
+    engine: Annotated[str, typer.Option(help="compiled or reference (the same bouts)")] = "compiled",
     params: ParamsOpt = Path("params.yaml"),
 ) -> None:
     """The paper's experiments: seeded bouts per matchup, the four claims checked."""
@@ -450,7 +452,7 @@ def experiments(
     jobs = int(section(doc, "data").get("jobs", 1))
     bar, advance = _stage_progress("experiments", total)
     with bar:
-        report = run_experiments(tables, doc, jobs, advance)
+        report = run_experiments(tables, doc, jobs, advance, engine)
     write_experiments(report, out)
     frame = experiments_frame(report)
     console.print(frame[["label", "hits_mean", "defenses_mean", "first_outhits_share",

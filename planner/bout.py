@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from planner.decide import Decision, Planner
+from planner.decide import Decision, make_planner
 from planner.game import SIDES, Body, BoutGame, State
 from planner.library import ActionLibrary
 from planner.styles import Rules, Style
@@ -84,13 +84,15 @@ class _World(BoutGame):
 
 def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
              seconds: float, seed: int, *, search: str = "alphabeta",
-             bout_id: str = "bout", start_distance: float | None = None) -> Bout:
-    """Plan a ``seconds``-long bout between ``styles`` (A's, B's) with the bout's ``seed``."""
+             bout_id: str = "bout", start_distance: float | None = None,
+             engine: str = "compiled") -> Bout:
+    """Plan a ``seconds``-long bout between ``styles`` (A's, B's) with the bout's ``seed``;
+    either ``engine`` (planner.decide.ENGINES) plans the same bout."""
     if not seconds > 0:
         raise ValueError(f"a bout needs seconds > 0, got {seconds!r}")
     rng = np.random.default_rng(seed)
     world = _World(library, styles, rules, rng=rng)
-    planner = Planner(library, styles, rules, search=search)
+    planner = make_planner(library, styles, rules, search, engine)
     distance = float(rng.uniform(1.0, 1.4)) if start_distance is None else start_distance
     state = world.start(distance)
     steps: dict[int, list[Step]] = {0: [], 1: []}

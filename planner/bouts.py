@@ -64,12 +64,13 @@ def _library(curated: str) -> ActionLibrary:
     return load_library(Path(curated))
 
 
-def play(spec: BoutSpec, curated: Path, cfg: Mapping[str, Any], search: str = "alphabeta") -> Bout:
+def play(spec: BoutSpec, curated: Path, cfg: Mapping[str, Any], search: str = "alphabeta",
+         engine: str = "compiled") -> Bout:
     """Plan the bout ``spec`` on the curated tables with the planner section ``cfg``."""
     lib = _library(str(Path(curated).resolve()))
     rules: Rules = load_rules(cfg)
     return run_bout(lib, (style(cfg, spec.a), style(cfg, spec.b)), rules, spec.seconds,
-                    spec.seed, search=search, bout_id=spec.bout_id)
+                    spec.seed, search=search, bout_id=spec.bout_id, engine=engine)
 
 
 def bout_specs(params: Mapping[str, Any]) -> list[BoutSpec]:
@@ -107,9 +108,9 @@ def run_bouts(curated: Path, raw: Path, out: Path, params: Mapping[str, Any],
 
 # -- the paper's experiments
 
-def _one(job: tuple[BoutSpec, str, dict[str, Any], tuple[str, str]]) -> dict[str, Any]:
-    spec, curated, cfg, styles = job
-    s = play(spec, Path(curated), cfg).summary
+def _one(job: tuple[BoutSpec, str, dict[str, Any], tuple[str, str], str]) -> dict[str, Any]:
+    spec, curated, cfg, styles, engine = job
+    s = play(spec, Path(curated), cfg, engine=engine).summary
     # Per style, not per side: sides alternate between bouts so neither performer is favoured.
     first = "A" if spec.a == styles[0] else "B"
     second = "B" if first == "A" else "A"
@@ -122,7 +123,8 @@ def _one(job: tuple[BoutSpec, str, dict[str, Any], tuple[str, str]]) -> dict[str
 
 
 def run_experiments(curated: Path, params: Mapping[str, Any], jobs: int = 1,
-                    progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+                    progress: Callable[[str], None] | None = None,
+                    engine: str = "compiled") -> dict[str, Any]:
     """``experiments.bouts`` seeded bouts per matchup (sides alternating) and the paper's
     four claims checked against them."""
     cfg = params["planner"]
@@ -136,11 +138,11 @@ def run_experiments(curated: Path, params: Mapping[str, Any], jobs: int = 1,
         for k in range(n):
             sa, sb = (a, b) if k % 2 == 0 else (b, a)
             spec = BoutSpec(f"{name}_{k:02d}", sa, sb, seconds, seed0 + k)
-            jobs_list.append((spec, str(Path(curated).resolve()), dict(cfg), (a, b)))
+            jobs_list.append((spec, str(Path(curated).resolve()), dict(cfg), (a, b), engine))
             names.append(spec.bout_id)
     results = map_takes(_one, jobs_list, jobs=jobs, names=names, progress=progress)
     per: dict[str, Any] = {}
-    for (spec, _, _, styles), r in zip(jobs_list, results, strict=True):
+    for (spec, _, _, styles, _), r in zip(jobs_list, results, strict=True):
         name = spec.bout_id.rsplit("_", 1)[0]
         per.setdefault(name, {"styles": list(styles), "bouts": []})["bouts"].append(r)
     table = {name: _aggregate(m) for name, m in per.items()}

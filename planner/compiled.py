@@ -67,6 +67,8 @@ class CompiledPlanner:
                        np.zeros(size, dtype=np.int64), np.zeros(size),
                        np.zeros(size, dtype=np.int64), np.zeros(size, dtype=np.int64))
         self._ctr = np.zeros(kernel.N_COUNTERS, dtype=np.int64)
+        self._frames = (np.zeros((_PLIES, 5)), np.zeros((_PLIES, 6), dtype=np.int64),
+                        np.zeros(_PLIES, dtype=np.uint64))
         self._n = n
 
     def run(self, state: State, *, search: str | None = None, deepening: bool = True,
@@ -88,11 +90,11 @@ class CompiledPlanner:
         budget = self.rules.budget_nodes if nodes is None else nodes
         ctr[kernel.N_BUDGET] = budget if budget > 0 else 2**62
         if search == "minimax":
-            value = kernel.minimax(self._w, self._g, self._table, ctl, ctr, 0, _MAX_DEPTH)
+            value = kernel.minimax(self._w, self._g, ctl, ctr, self._frames, _MAX_DEPTH)
             return Outcome(value, self._label(side, int(self._w[6][0])), int(ctr[kernel.N_NODES]),
                            0, 0, int(ctr[kernel.N_DEEPEST]), True, time.perf_counter() - t0)
         out = np.zeros(7)
-        done = kernel.deepen(self._w, self._g, self._table, ctl, ctr, out, _MAX_DEPTH,
+        done = kernel.deepen(self._w, self._g, self._table, ctl, ctr, self._frames, out, _MAX_DEPTH,
                              deepening)
         seconds_used = time.perf_counter() - t0
         if not done:  # not even depth 1 fitted: the first legal move, as the reference

@@ -500,156 +500,180 @@ def _terminal(row, ctl) -> bool:  # type: ignore[no-untyped-def]
     return time_of(row) >= ctl[CTL_HORIZON_END] - 1e-9
 
 
+# Frames of the searches, one per ply: written as loops over these rather than as recursive
+# functions, because numba's cache reloads recursive functions into a crash.
+F_ALPHA, F_BETA, F_A0, F_B0, F_BEST = range(5)  # ff[ply, field] (float64)
+I_DEPTH, I_K, I_COUNT, I_BEST_AT, I_CUTS0, I_SIDE = range(6)  # fi[ply, field] (int64)
+
+
 @njit(cache=True)
-def minimax(w, g, t, ctl, ctr, ply: int, depth: int) -> float:  # type: ignore[no-untyped-def]
-    """Plain minimax to ``depth``; the root's best move (position in moves[0]) goes to
-    ctr[N_DEEPEST + ...] via w[6]."""
-    stack = w[0]
+def _mm_enter(w, g, ctl, ctr, fr, ply: int, depth: int):  # type: ignore[no-untyped-def]
+    """The start of minimax's node: (True, value) at a leaf, else (False, 0) with a frame."""
+    ff, fi = fr[0], fr[1]
     ctr[N_NODES] += 1
-    row = stack[ply]
+    row = w[0][ply]
     if depth == 0 or _terminal(row, ctl):
         ctr[N_LEAVES] += 1
         if ply > ctr[N_DEEPEST]:
             ctr[N_DEEPEST] = ply
-        return row[SCORE]
+        return True, row[SCORE]
     side = side_of(row)
-    count = expand(w, g, ctl, ply)
-    n_labels = (stack.shape[1] - USAGE) // 2
-    best, best_at = -INF if side == 0 else INF, -1
-    for a in range(count):
-        play(stack, ply, side, w[3][ply, a], g, w[1], w[2], n_labels)
-        v = minimax(w, g, t, ctl, ctr, ply + 1, depth - 1)
-        if (side == 0 and v > best) or (side == 1 and v < best):
-            best, best_at = v, a
-    if ply == 0:
-        w[6][0] = best_at
-    return best
+    fi[ply, I_DEPTH], fi[ply, I_K], fi[ply, I_COUNT] = depth, 0, expand(w, g, ctl, ply)
+    fi[ply, I_BEST_AT], fi[ply, I_SIDE] = -1, side
+    ff[ply, F_BEST] = -INF if side == 0 else INF
+    return False, 0.0
 
 
 @njit(cache=True)
-def alphabeta(w, g, t, ctl, ctr, ply: int, depth: int, alpha: float, beta: float) -> float:  # type: ignore[no-untyped-def]
-    """Searcher._ab on stack[ply]."""
-    stack = w[0]
+def minimax(w, g, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped-def]
+    """Plain minimax from stack[0] to ``depth`` decisions (planner.search.minimax); the
+    first best move's position in moves[0] goes to w[6][0]."""
+    stack, moves = w[0], w[3]
+    ff, fi = fr[0], fr[1]
+    n_labels = (stack.shape[1] - USAGE) // 2
+    w[6][0] = -1
+    leaf, value = _mm_enter(w, g, ctl, ctr, fr, 0, depth)
+    if leaf:
+        return value
+    ply = 0
+    while True:
+        k, count, side = fi[ply, I_K], fi[ply, I_COUNT], fi[ply, I_SIDE]
+        if k < count:
+            play(stack, ply, side, moves[ply, k], g, w[1], w[2], n_labels)
+            leaf, value = _mm_enter(w, g, ctl, ctr, fr, ply + 1, fi[ply, I_DEPTH] - 1)
+            if not leaf:
+                ply += 1
+                continue
+        else:
+            value = ff[ply, F_BEST]
+            if ply == 0:
+                w[6][0] = fi[0, I_BEST_AT]
+                return value
+            ply -= 1
+            k, side = fi[ply, I_K], fi[ply, I_SIDE]
+        if (side == 0 and value > ff[ply, F_BEST]) or (side == 1 and value < ff[ply, F_BEST]):
+            ff[ply, F_BEST], fi[ply, I_BEST_AT] = value, k
+        fi[ply, I_K] = k + 1
+
+
+@njit(cache=True)
+def _enter(w, g, t, ctl, ctr, fr, ply: int, depth: int, alpha: float, beta: float):  # type: ignore[no-untyped-def]
+    """The start of Searcher._ab (ply > 0) or _root (ply 0) on stack[ply]: (True, 0) when a
+    frame was set up to search its moves, (False, value) when the node is a leaf, a table
+    hit, or the budget is spent (ctr[N_OUT] then says so)."""
+    stack, ff, fi, keys = w[0], fr[0], fr[1], fr[2]
     if _tick(ctr, ctl):
-        return 0.0
+        return False, 0.0
     row = stack[ply]
-    if _terminal(row, ctl):
+    term = _terminal(row, ctl)
+    if term or depth == 0:
         ctr[N_LEAVES] += 1
-        return row[SCORE]
-    if depth == 0:
-        ctr[N_LEAVES] += 1
-        ctr[N_CUTS] += 1
-        return row[SCORE]
+        if not term:
+            ctr[N_CUTS] += 1
+        return False, row[SCORE]
     use_table = ctr[N_USE_TABLE] != 0
-    gen = ctr[N_GEN]
-    key = state_key(row, w[7]) if use_table else np.uint64(0)
     first = -1
     if use_table:
-        at = _slot(t, key, gen)
+        key = state_key(row, w[7])
+        keys[ply] = key
+        at = _slot(t, key, ctr[N_GEN])
         if at >= 0:
             d_entry, v, flag = t[2][at], t[3][at], t[4][at]
-            if d_entry >= depth and (flag == EXACT or (flag == LOWER and v >= beta)
-                                     or (flag == UPPER and v <= alpha)):
+            if ply > 0 and d_entry >= depth and (flag == EXACT or (flag == LOWER and v >= beta)
+                                                 or (flag == UPPER and v <= alpha)):
                 ctr[N_TABLE_HITS] += 1
                 if d_entry < WHOLE:
                     ctr[N_CUTS] += 1
-                return v
+                return False, v
             first = t[5][at]
     side = side_of(row)
     count = expand(w, g, ctl, ply)
+    order_moves(w, ply, count, first)
+    fi[ply, I_DEPTH], fi[ply, I_K], fi[ply, I_COUNT] = depth, 0, count
+    fi[ply, I_BEST_AT], fi[ply, I_CUTS0], fi[ply, I_SIDE] = -1, ctr[N_CUTS], side
+    ff[ply, F_ALPHA], ff[ply, F_BETA], ff[ply, F_A0], ff[ply, F_B0] = alpha, beta, alpha, beta
+    ff[ply, F_BEST] = -INF if side == 0 else INF
+    return True, 0.0
+
+
+@njit(cache=True)
+def root(w, g, t, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped-def]
+    """Searcher._root and _ab from stack[0] to ``depth``: ties at the root go to the move
+    listed first, whatever the order; the best move's position in moves[0] goes to w[6][0]
+    (-1: none). Stops at once when the budget is spent (ctr[N_OUT])."""
+    stack, moves, order = w[0], w[3], w[4]
+    ff, fi, keys = fr[0], fr[1], fr[2]
     n_labels = (stack.shape[1] - USAGE) // 2
-    if use_table:
-        order_moves(w, ply, count, first)
-    else:
-        order_moves(w, ply, count, -1)
-    a0, b0, cuts0 = alpha, beta, ctr[N_CUTS]
-    best, best_at = -INF if side == 0 else INF, -1
-    for k in range(count):
-        a = w[4][ply, k]
-        play(stack, ply, side, w[3][ply, a], g, w[1], w[2], n_labels)
-        v = alphabeta(w, g, t, ctl, ctr, ply + 1, depth - 1, alpha, beta)
-        if ctr[N_OUT] != 0:
-            return 0.0
-        if (side == 0 and v > best) or (side == 1 and v < best):
-            best, best_at = v, a
+    use_table = ctr[N_USE_TABLE] != 0
+    w[6][0] = -1
+    pushed, value = _enter(w, g, t, ctl, ctr, fr, 0, depth, -INF, INF)
+    if not pushed:
+        return value
+    ply = 0
+    while True:
+        k, count, side = fi[ply, I_K], fi[ply, I_COUNT], fi[ply, I_SIDE]
+        if k < count:  # search the next move
+            a = order[ply, k]
+            play(stack, ply, side, moves[ply, a], g, w[1], w[2], n_labels)
+            alpha, beta = ff[ply, F_ALPHA], ff[ply, F_BETA]
+            best, best_at = ff[ply, F_BEST], fi[ply, I_BEST_AT]
+            if ply == 0 and best_at >= 0:
+                # A move listed earlier than the current best wins a tie: widen by one ulp.
+                if side == 0:
+                    alpha = np.nextafter(best, -INF) if a < best_at else best
+                else:
+                    beta = np.nextafter(best, INF) if a < best_at else best
+            pushed, value = _enter(w, g, t, ctl, ctr, fr, ply + 1, fi[ply, I_DEPTH] - 1,
+                                   alpha, beta)
+            if ctr[N_OUT] != 0:
+                return 0.0
+            if pushed:
+                ply += 1
+                continue
+        else:  # every move searched (or cut): store, and hand the value up
+            best, best_at = ff[ply, F_BEST], fi[ply, I_BEST_AT]
+            if ply == 0:
+                if use_table:
+                    _store(t, keys[0], ctr[N_GEN], fi[0, I_DEPTH], best, EXACT, best_at)
+                w[6][0] = best_at
+                return best
+            if use_table:
+                flag = EXACT
+                if best <= ff[ply, F_A0]:
+                    flag = UPPER
+                elif best >= ff[ply, F_B0]:
+                    flag = LOWER
+                whole = ctr[N_CUTS] == fi[ply, I_CUTS0]
+                _store(t, keys[ply], ctr[N_GEN], WHOLE if whole else fi[ply, I_DEPTH], best,
+                       flag, best_at)
+            value = best
+            ply -= 1
+            k, count, side = fi[ply, I_K], fi[ply, I_COUNT], fi[ply, I_SIDE]
+        # the move at order[ply, k] is worth ``value``
+        a = order[ply, k]
+        best, best_at = ff[ply, F_BEST], fi[ply, I_BEST_AT]
+        if ply == 0:
+            if side == 0:
+                better = value > best or (value == best and a < best_at)
+            else:
+                better = value < best or (value == best and a < best_at)
+            if best_at < 0 or better:
+                ff[0, F_BEST], fi[0, I_BEST_AT] = value, a
+        elif (side == 0 and value > best) or (side == 1 and value < best):
+            ff[ply, F_BEST], fi[ply, I_BEST_AT] = value, a
         if side == 0:
-            alpha = max(alpha, best)
+            ff[ply, F_ALPHA] = max(ff[ply, F_ALPHA], ff[ply, F_BEST])
         else:
-            beta = min(beta, best)
-        if alpha >= beta:
+            ff[ply, F_BETA] = min(ff[ply, F_BETA], ff[ply, F_BEST])
+        fi[ply, I_K] = k + 1
+        if ply > 0 and ff[ply, F_ALPHA] >= ff[ply, F_BETA]:
             if k + 1 < count:
                 ctr[N_CUTOFFS] += 1
-            break
-    if use_table:
-        flag = EXACT
-        if best <= a0:
-            flag = UPPER
-        elif best >= b0:
-            flag = LOWER
-        _store(t, key, gen, depth if ctr[N_CUTS] > cuts0 else WHOLE, best, flag, best_at)
-    return best
+            fi[ply, I_K] = count
 
 
 @njit(cache=True)
-def root(w, g, t, ctl, ctr, depth: int) -> float:  # type: ignore[no-untyped-def]
-    """Searcher._root on stack[0]: ties go to the move listed first, whatever the order;
-    the best move's position in moves[0] goes to w[6][0] (-1: none)."""
-    stack = w[0]
-    w[6][0] = -1
-    if _tick(ctr, ctl):
-        return 0.0
-    row = stack[0]
-    term = _terminal(row, ctl)
-    if depth == 0 or term:
-        ctr[N_LEAVES] += 1
-        if depth == 0 and not term:
-            ctr[N_CUTS] += 1
-        return row[SCORE]
-    use_table = ctr[N_USE_TABLE] != 0
-    gen = ctr[N_GEN]
-    key = state_key(row, w[7]) if use_table else np.uint64(0)
-    first = -1
-    if use_table:
-        at = _slot(t, key, gen)
-        if at >= 0:
-            first = t[5][at]
-    side = side_of(row)
-    count = expand(w, g, ctl, 0)
-    n_labels = (stack.shape[1] - USAGE) // 2
-    order_moves(w, 0, count, first if use_table else -1)
-    alpha, beta = -INF, INF
-    best_at, best = -1, -INF if side == 0 else INF
-    for k in range(count):
-        a = w[4][0, k]
-        play(stack, 0, side, w[3][0, a], g, w[1], w[2], n_labels)
-        if best_at < 0:
-            v = alphabeta(w, g, t, ctl, ctr, 1, depth - 1, alpha, beta)
-        elif side == 0:
-            lo = np.nextafter(best, -INF) if a < best_at else best
-            v = alphabeta(w, g, t, ctl, ctr, 1, depth - 1, lo, beta)
-        else:
-            hi = np.nextafter(best, INF) if a < best_at else best
-            v = alphabeta(w, g, t, ctl, ctr, 1, depth - 1, alpha, hi)
-        if ctr[N_OUT] != 0:
-            return 0.0
-        if side == 0:
-            better = v > best or (v == best and a < best_at)
-        else:
-            better = v < best or (v == best and a < best_at)
-        if best_at < 0 or better:
-            best_at, best = a, v
-        if side == 0:
-            alpha = max(alpha, best)
-        else:
-            beta = min(beta, best)
-    if use_table:
-        _store(t, key, gen, depth, best, EXACT, best_at)
-    w[6][0] = best_at
-    return best
-
-
-@njit(cache=True)
-def deepen(w, g, t, ctl, ctr, out, max_depth: int, deepening: bool) -> int:  # type: ignore[no-untyped-def]
+def deepen(w, g, t, ctl, ctr, fr, out, max_depth: int, deepening: bool) -> int:  # type: ignore[no-untyped-def]
     """Searcher.iterate and best: depths 1, 2, ... (or ``max_depth`` at once) until the
     budget runs out or a search reaches the horizon on every line. ``out`` gets, for the
     deepest completed search: value, move position, nodes, cutoffs, table hits, depth,
@@ -657,7 +681,7 @@ def deepen(w, g, t, ctl, ctr, out, max_depth: int, deepening: bool) -> int:  # t
     done = 0
     for depth in range(1 if deepening else max_depth, max_depth + 1):
         ctr[N_CUTS] = 0
-        value = root(w, g, t, ctl, ctr, depth)
+        value = root(w, g, t, ctl, ctr, fr, depth)
         if ctr[N_OUT] != 0:
             break
         done += 1

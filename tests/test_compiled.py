@@ -1,0 +1,140 @@
+"""The compiled engine plays the reference's game: same values, moves, searches and bouts."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from conftest import build_small_data
+from typer.testing import CliRunner
+
+from pipeline.cli import app
+from planner import kernel
+from planner.bout import run_bout
+from planner.compiled import CompiledPlanner
+from planner.decide import Planner, make_planner
+from planner.game import BoutGame
+from planner.library import load_library
+from planner.packed import pack_state, unpack_state
+from planner.search import Searcher, minimax
+from planner.styles import load_rules, style
+
+PARAMS = yaml.safe_load((Path(__file__).resolve().parents[1] / "params.yaml").read_text())
+CFG = PARAMS["planner"]
+RULES = load_rules(CFG)
+FULL = (64,)  # every move the pruning rules leave, at every decision
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    return build_small_data(tmp_path_factory.mktemp("compiled"), takes=2, seconds=40,
+                            through="graph")
+
+
+@pytest.fixture(scope="module")
+def lib(data):
+    return load_library(data / "curated")
+
+
+@pytest.fixture(scope="module")
+def states(lib):
+    """Decision states of a real bout (long against short, strikes drawn)."""
+    styles = (style(CFG, "long"), style(CFG, "short"))
+    return run_bout(lib, styles, RULES, 8.0, 11, start_distance=1.1,
+                    engine="reference").states
+
+
+def both(lib, horizon, beam):
+    st = dataclasses.replace(style(CFG, "short"), horizon_s=horizon, beam=beam)
+    return BoutGame(lib, (st, st), RULES), CompiledPlanner(lib, (st, st), RULES)
+
+
+@pytest.mark.parametrize(("horizon", "beam"), [
+    (1.0, None), (2.0, None), (3.0, None), (1.0, FULL), (2.0, FULL), (3.0, FULL)])
+def test_same_value_and_move_as_the_reference(lib, states, horizon, beam):
+    beam = beam or style(CFG, "short").beam
+    game, fast = both(lib, horizon, beam)
+    # Full width grows fast with the horizon: fewer states (and the small trees) at 2-3 s.
+    picked = states[:12] if beam != FULL or horizon == 1.0 else [
+        s for s in states[:30] if fast.run(s, nodes=0, deepening=False).nodes < 4000][:3]
+    assert picked
+    for s in picked:
+        game.for_decision(s)
+        want = Searcher(game, order=game.order).search(s, 64)
+        got = fast.run(s, nodes=0, deepening=False)
+        assert got.value == pytest.approx(want.value, abs=1e-9)
+        assert got.label == want.move.label
+        assert (got.nodes, got.cutoffs, got.table_hits) == (
+            want.stats.nodes, want.stats.cutoffs, want.stats.table_hits)
+        if horizon == 1.0:
+            mm, fast_mm = minimax(game, s, 64), fast.run(s, search="minimax")
+            assert fast_mm.label == mm.move.label and fast_mm.nodes == mm.stats.nodes
+            assert fast_mm.value == pytest.approx(mm.value, abs=1e-9)
+
+
+def test_decisions_under_the_budget_match_the_reference_exactly(lib, states):
+    styles = (style(CFG, "long"), style(CFG, "short"))
+    ref, fast = Planner(lib, styles, RULES), make_planner(lib, styles, RULES)
+    tight = dataclasses.replace(RULES, budget_nodes=150)  # runs out: the deepest completed
+    ref_t, fast_t = Planner(lib, styles, tight), CompiledPlanner(lib, styles, tight)
+    for s in states[:10]:
+        for r, f in ((ref, fast), (ref_t, fast_t)):
+            (m1, d1), (m2, d2) = r.decide(s), f.decide(s)
+            assert m1.label == m2.label and d1.value == pytest.approx(d2.value, abs=1e-9)
+            assert (d1.nodes, d1.cutoffs, d1.table_hits, d1.depth, d1.complete) == (
+                d2.nodes, d2.cutoffs, d2.table_hits, d2.depth, d2.complete)
+    assert not all(fast_t.decide(s)[1].complete for s in states[:10])
+
+
+def test_a_tiny_table_changes_the_cost_not_the_answer(lib, states):
+    st = dataclasses.replace(style(CFG, "long"), beam=(8, 6, 3, 2))
+    big = CompiledPlanner(lib, (st, st), RULES)
+    small = CompiledPlanner(lib, (st, st), dataclasses.replace(RULES, table_entries=2))
+    for s in states[:6]:
+        a, b = big.run(s), small.run(s)
+        assert (a.label, a.value) == (b.label, b.value)
+
+
+def test_whole_bouts_are_the_same_bytes_with_either_engine(data, tmp_path):
+    for seed in (3, 4, 5):
+        files = {}
+        for engine in ("reference", "compiled"):
+            out = tmp_path / f"{engine}_{seed}"
+            args = ["bout", "--tables", str(data / "curated"), "--raw", str(data / "raw"),
+                    "--out", str(out), "--a", "long", "--b", "short", "--seconds", "8",
+                    "--seed", str(seed), "--engine", engine]
+            result = runner.invoke(app, args + (["--html"] if seed == 3 else []))
+            assert result.exit_code == 0, result.output
+            files[engine] = {p.name: p.read_bytes() for p in out.iterdir()
+                             if p.name != "summary.json"}
+        assert files["reference"] == files["compiled"]
+        assert {"bout.parquet", "A.bvh", "B.bvh"} <= set(files["compiled"])
+
+
+def test_packing_keeps_every_field(states):
+    n = len(states[0].a.usage)
+    for s in states[:5]:
+        assert unpack_state(pack_state(s, n), n) == s
+
+
+def test_pythons_hypot_to_the_last_bit():
+    rng = np.random.default_rng(0)
+    xy = np.concatenate([rng.uniform(-3, 3, (20000, 2)), rng.normal(0, 1e-4, (2000, 2))])
+    assert all(kernel.pyhypot(x, y) == math.hypot(x, y) for x, y in xy)
+
+
+def test_a_time_limit_still_answers(lib, states):
+    st = dataclasses.replace(style(CFG, "long"), beam=FULL)
+    fast = CompiledPlanner(lib, (st, st), RULES)
+    got = fast.run(states[0], nodes=0, seconds=1e-4)
+    assert got.label is not None and not got.complete
+
+
+def test_unknown_engine_is_refused(lib):
+    with pytest.raises(ValueError, match="engine must be one of compiled, reference"):
+        make_planner(lib, (style(CFG, "short"),) * 2, RULES, engine="gpu")
