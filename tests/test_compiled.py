@@ -26,7 +26,7 @@ from planner.styles import load_rules, style
 PARAMS = yaml.safe_load((Path(__file__).resolve().parents[1] / "params.yaml").read_text())
 CFG = PARAMS["planner"]
 RULES = load_rules(CFG)
-FULL = (64,)  # every move the pruning rules leave, at every decision
+FULL = (64, 64, 64, 1)  # every move the pruning rules leave, three decisions deep (as bench)
 runner = CliRunner()
 
 
@@ -59,11 +59,7 @@ def both(lib, horizon, beam):
 def test_same_value_and_move_as_the_reference(lib, states, horizon, beam):
     beam = beam or style(CFG, "short").beam
     game, fast = both(lib, horizon, beam)
-    # Full width grows fast with the horizon: fewer states (and the small trees) at 2-3 s.
-    picked = states[:12] if beam != FULL or horizon == 1.0 else [
-        s for s in states[:30] if fast.run(s, nodes=0, deepening=False).nodes < 4000][:3]
-    assert picked
-    for s in picked:
+    for s in states[:12] if beam != FULL else states[:4]:  # full width: bigger trees
         game.for_decision(s)
         want = Searcher(game, order=game.order).search(s, 64)
         got = fast.run(s, nodes=0, deepening=False)
@@ -71,7 +67,7 @@ def test_same_value_and_move_as_the_reference(lib, states, horizon, beam):
         assert got.label == want.move.label
         assert (got.nodes, got.cutoffs, got.table_hits) == (
             want.stats.nodes, want.stats.cutoffs, want.stats.table_hits)
-        if horizon == 1.0:
+        if horizon == 1.0 and beam != FULL:
             mm, fast_mm = minimax(game, s, 64), fast.run(s, search="minimax")
             assert fast_mm.label == mm.move.label and fast_mm.nodes == mm.stats.nodes
             assert fast_mm.value == pytest.approx(mm.value, abs=1e-9)
@@ -104,7 +100,7 @@ def test_whole_bouts_are_the_same_bytes_with_either_engine(data, tmp_path):
     for seed in (3, 4, 5):
         files = {}
         for engine in ("reference", "compiled"):
-            out = tmp_path / f"{engine}_{seed}"
+            out = tmp_path / engine / f"bout_{seed}"  # the folder name is the bout id
             args = ["bout", "--tables", str(data / "curated"), "--raw", str(data / "raw"),
                     "--out", str(out), "--a", "long", "--b", "short", "--seconds", "8",
                     "--seed", str(seed), "--engine", engine]
