@@ -271,13 +271,14 @@ def candidates(row, side: int, g, cand, meta, ply: int, n_labels: int) -> int:  
     n = n_succ[side, cur]
     for j in range(n):
         lb = succ[side, cur, j]
-        mv = move[side, cur, j]
-        begin = t + mv[M_BRIDGE]
-        end = begin + mv[M_DURATION]
+        bridge, duration = move[side, cur, j, M_BRIDGE], move[side, cur, j, M_DURATION]
+        dx, dz, dyaw = move[side, cur, j, M_DX], move[side, cur, j, M_DZ], move[side, cur, j, M_DYAW]
+        begin = t + bridge
+        end = begin + duration
         total = end - t
-        ex = x1 + c * mv[M_DX] + s * mv[M_DZ]
-        ez = z1 - s * mv[M_DX] + c * mv[M_DZ]
-        eyaw = yaw + mv[M_DYAW]
+        ex = x1 + c * dx + s * dz
+        ez = z1 - s * dx + c * dz
+        eyaw = yaw + dyaw
         oex, oez = _at(row, o, end)
         rx, rz = oex - ex, oez - ez
         d = np.sqrt(rx * rx + rz * rz)
@@ -288,21 +289,22 @@ def candidates(row, side: int, g, cand, meta, ply: int, n_labels: int) -> int:  
         usage = row[USAGE + n_labels * side + lb]
         control = -(dcost * total + ucost * usage)
         gain = wc * control + wl * loc * total
-        impact = begin + mv[M_IMPACT]
+        impact = begin + move[side, cur, j, M_IMPACT]
+        damage = move[side, cur, j, M_DAMAGE]
         prospect = 0.0
-        if strikes:
+        if strikes and damage != 0.0:  # a non-strike's prospect is 0 * a finite chance
             f = (impact - t) / total
             vx, vz = _at(row, o, impact)
-            geom = _geom(mv[M_REACH], x1 + (ex - x1) * f, z1 + (ez - z1) * f,
-                         yaw + mv[M_DYAW] * f, vx, vz, soft)
+            geom = _geom(move[side, cur, j, M_REACH], x1 + (ex - x1) * f, z1 + (ez - z1) * f,
+                         yaw + dyaw * f, vx, vz, soft)
             stop = answer[lb, olab] if (o_start <= impact and impact < o_end
                                         and o_start - t <= latest[lb, olab]) else 0.0
-            prospect = wf * geom * (1.0 - stop) * mv[M_DAMAGE]
-        out = cand[ply, j]
-        out[C_END], out[C_EX], out[C_EZ], out[C_EYAW] = end, ex, ez, eyaw
-        out[C_D], out[C_COS], out[C_GAIN] = d, cos_err, gain
-        out[C_RANK] = wl * loc + wc * control + prospect
-        out[C_IMPACT] = impact
+            prospect = wf * geom * (1.0 - stop) * damage
+        cand[ply, j, C_END], cand[ply, j, C_EX], cand[ply, j, C_EZ] = end, ex, ez
+        cand[ply, j, C_EYAW], cand[ply, j, C_D], cand[ply, j, C_COS] = eyaw, d, cos_err
+        cand[ply, j, C_GAIN] = gain
+        cand[ply, j, C_RANK] = wl * loc + wc * control + prospect
+        cand[ply, j, C_IMPACT] = impact
     return n
 
 
@@ -317,13 +319,13 @@ def screen(row, side: int, g, cand, meta, ply: int, n: int, width: int, keep, ou
     x1, z1 = row[me + X1], row[me + Z1]
     sep, sep_sq = rules[R_MIN_SEP], rules[R_MIN_SEP_SQ]
     any_keep = False
+    cos_back = rules[R_COS_BACK]
     for j in range(n):
-        cj = cand[ply, j]
-        mid = (t + cj[C_END]) / 2
+        mid = (t + cand[ply, j, C_END]) / 2
         omx, omz = _at(row, o, mid)
-        mx, mz = omx - (x1 + cj[C_EX]) / 2, omz - (z1 + cj[C_EZ]) / 2
-        k = (cj[C_COS] >= rules[R_COS_BACK]) and (cj[C_D] >= sep) and (mx * mx + mz * mz
-                                                                          >= sep_sq)
+        mx, mz = omx - (x1 + cand[ply, j, C_EX]) / 2, omz - (z1 + cand[ply, j, C_EZ]) / 2
+        k = (cand[ply, j, C_COS] >= cos_back) and (cand[ply, j, C_D] >= sep) and (
+            mx * mx + mz * mz >= sep_sq)
         keep[j] = k
         any_keep |= k
     o_impact = row[o + IMPACT]
@@ -334,12 +336,12 @@ def screen(row, side: int, g, cand, meta, ply: int, n: int, width: int, keep, ou
         o_start = row[o + START]
         avoid = False
         for j in range(n):
-            cj = cand[ply, j]
             lb = succ[side, cur, j]
-            f = _npmin((o_impact - t) / (cj[C_END] - t), 1.0)
-            geom = _geom(reach, ax, az, ayaw, x1 + (cj[C_EX] - x1) * f,
-                         z1 + (cj[C_EZ] - z1) * f, soft)
-            stop = answer[olab, lb] if (o_impact < cj[C_END]
+            end = cand[ply, j, C_END]
+            f = _npmin((o_impact - t) / (end - t), 1.0)
+            geom = _geom(reach, ax, az, ayaw, x1 + (cand[ply, j, C_EX] - x1) * f,
+                         z1 + (cand[ply, j, C_EZ] - z1) * f, soft)
+            stop = answer[olab, lb] if (o_impact < end
                                         and t - o_start <= latest[olab, lb]) else 0.0
             lands = geom * (1.0 - stop) >= land
             keep[n + j] = lands
@@ -373,19 +375,21 @@ def play(stack, ply: int, side: int, j: int, g, cand, meta, n_labels: int) -> No
     """The child of stack[ply] by candidate ``j`` into stack[ply + 1] (BoutGame._child)."""
     kind, succ = g[0], g[1]
     src, dst = stack[ply], stack[ply + 1]
-    dst[:] = src
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
     me = BODY + BODY_WIDTH * side
     lb = succ[side, int(src[me + LABEL]), j]
-    cj = cand[ply, j]
     dst[USAGE + n_labels * side + lb] += 1.0
     dst[me + LABEL] = lb
     dst[me + START] = src[me + END]
-    dst[me + END] = cj[C_END]
+    dst[me + END] = cand[ply, j, C_END]
     dst[me + X0], dst[me + Z0], dst[me + YAW0] = src[me + X1], src[me + Z1], meta[ply, T_YAW]
-    dst[me + X1], dst[me + Z1], dst[me + YAW1] = cj[C_EX], cj[C_EZ], cj[C_EYAW]
-    dst[me + IMPACT] = cj[C_IMPACT] if kind[side, lb, K_IMPACT] < INF else INF
-    dst[SCORE] = src[SCORE] + (1.0 if side == 0 else -1.0) * cj[C_GAIN]
-    advance(dst, g)
+    dst[me + X1], dst[me + Z1] = cand[ply, j, C_EX], cand[ply, j, C_EZ]
+    dst[me + YAW1] = cand[ply, j, C_EYAW]
+    dst[me + IMPACT] = cand[ply, j, C_IMPACT] if kind[side, lb, K_IMPACT] < INF else INF
+    dst[SCORE] = src[SCORE] + (1.0 if side == 0 else -1.0) * cand[ply, j, C_GAIN]
+    if min(dst[BODY + IMPACT], dst[BODY + BODY_WIDTH + IMPACT]) < INF:  # a strike pending
+        advance(dst, g)
 
 
 @njit(cache=True)
