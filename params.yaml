@@ -207,8 +207,10 @@ planner:
   default_reaction: head_hit
   # Per decision (iterative deepening). Nodes keep bouts the same on any machine; a time
   # limit (seconds, > 0) makes them depend on the machine's speed, so it is off (0) by default.
-  # table_entries bounds the compiled engine's transposition table (32 bytes an entry).
-  budget: {nodes: 20000, seconds: 0, table_entries: 262144}
+  # deepen: iterative deepening under the node budget (a time limit always deepens); off,
+  # one search to the horizon (fewer nodes, README "The planner, measured"). table_entries
+  # bounds the compiled engine's transposition table (48 bytes an entry).
+  budget: {nodes: 20000, seconds: 0, deepen: true, table_entries: 262144}
   # A style: horizon (s), preferred range (m, pelvis to pelvis), the objective's weights, and
   # beam: the moves kept at each decision ahead after pruning (best immediate effect first;
   # the last width holds after). Short horizons search wide, long ones narrow, in about the

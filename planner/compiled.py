@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner import kernel
-from planner.decide import Decision
+from planner.decide import Decision, deepens
 from planner.game import SIDES, BoutGame, Move, State
 from planner.library import ActionLibrary
 from planner.packed import pack_game, pack_state
@@ -71,12 +71,14 @@ class CompiledPlanner:
                         np.zeros(_PLIES, dtype=np.uint64))
         self._n = n
 
-    def run(self, state: State, *, search: str | None = None, deepening: bool = True,
+    def run(self, state: State, *, search: str | None = None, deepening: bool | None = None,
             use_table: bool = True, nodes: int | None = None,
             seconds: float | None = None) -> Outcome:
         """One decision's search from ``state`` with the decider's horizon and beam.
-        ``nodes``/``seconds`` default to the rules' budget (``nodes=0``: unlimited)."""
+        ``nodes``/``seconds``/``deepening`` default to the rules' (``nodes=0``: unlimited)."""
         search = search or self.search
+        if deepening is None:
+            deepening = deepens(self.rules)
         side = BoutGame.side(state)
         self._stack[0] = pack_state(state, self._n)
         t0 = time.perf_counter()

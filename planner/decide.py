@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -51,7 +52,11 @@ class Planner:
         else:
             budget = Budget(seconds=self.rules.budget_s, nodes=self.rules.budget_nodes,
                             depth=_MAX_DEPTH)
-            result = Searcher(game, order=game.order).best(state, budget)
+            searcher = Searcher(game, order=game.order)
+            if deepens(self.rules):
+                result = searcher.best(state, budget)
+            else:
+                result = searcher.once(state, _MAX_DEPTH, budget)
         move = result.move
         if move is None:  # cannot happen while the horizon lies ahead; say so if it does
             raise RuntimeError(f"no move found at t={state.t:.3f} s")
@@ -59,6 +64,12 @@ class Planner:
         complete = st.complete if self.search == "alphabeta" else True
         return move, Decision(SIDES[game.side(state)], state.t, move.label, result.value,
                               st.nodes, st.cutoffs, st.table_hits, st.depth, complete, st.seconds)
+
+
+def deepens(rules: Rules) -> bool:
+    """Whether decisions deepen iteratively: under a time limit always (an answer at any
+    time), under a node budget as ``planner.budget.deepen`` says."""
+    return rules.deepen or math.isfinite(rules.budget_s)
 
 
 class Decider(Protocol):

@@ -134,6 +134,15 @@ class Searcher(Generic[S, M]):
             if stats.complete or result.move is None:
                 return  # deeper iterations would search the same tree again
 
+    def once(self, state: S, depth: int, budget: Budget) -> Result[M]:
+        """One search to ``depth`` within ``budget`` (no deepening); if the budget runs out,
+        the first legal move, as ``best`` answers when no iteration completed."""
+        try:
+            return self.search(state, depth, budget)
+        except _OutOfBudget:
+            moves = self.game.moves(state)
+            return Result(self.game.value(state), moves[0] if moves else None, SearchStats())
+
     def best(self, state: S, budget: Budget) -> Result[M]:
         """The deepest completed iterative-deepening result within ``budget``."""
         results = list(self.iterate(state, budget))

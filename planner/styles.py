@@ -52,6 +52,7 @@ class Rules:
     budget_s: float
     budget_nodes: int
     table_entries: int  # the compiled engine's transposition table (rounded up to 2**k)
+    deepen: bool = True  # iterative deepening under the node budget (always under a time limit)
 
 
 _STYLE_FIELDS = ("horizon_s", "range_m", "wl", "wf", "wc")  # and beam
@@ -63,6 +64,12 @@ def _number(where: str, value: Any, *, positive: bool = False) -> float:
     if positive and value <= 0:
         raise StyleError(f"params.yaml: {where} must be > 0, got {value!r}")
     return float(value)
+
+
+def _flag(where: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise StyleError(f"params.yaml: {where} must be true or false, got {value!r}")
+    return value
 
 
 def _widths(where: str, value: Any) -> tuple[int, ...]:
@@ -136,4 +143,5 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
         budget_nodes=int(_number("planner.budget.nodes", budget.get("nodes"), positive=True)),
         table_entries=int(_number("planner.budget.table_entries", budget.get("table_entries"),
                                   positive=True)),
+        deepen=_flag("planner.budget.deepen", budget.get("deepen", True)),
     )

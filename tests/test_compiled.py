@@ -78,13 +78,17 @@ def test_decisions_under_the_budget_match_the_reference_exactly(lib, states):
     ref, fast = Planner(lib, styles, RULES), make_planner(lib, styles, RULES)
     tight = dataclasses.replace(RULES, budget_nodes=150)  # runs out: the deepest completed
     ref_t, fast_t = Planner(lib, styles, tight), CompiledPlanner(lib, styles, tight)
+    once = dataclasses.replace(RULES, deepen=False, budget_nodes=150)  # one search, or none
+    ref_o, fast_o = Planner(lib, styles, once), CompiledPlanner(lib, styles, once)
     for s in states[:10]:
-        for r, f in ((ref, fast), (ref_t, fast_t)):
+        for r, f in ((ref, fast), (ref_t, fast_t), (ref_o, fast_o)):
             (m1, d1), (m2, d2) = r.decide(s), f.decide(s)
             assert m1.label == m2.label and d1.value == pytest.approx(d2.value, abs=1e-9)
             assert (d1.nodes, d1.cutoffs, d1.table_hits, d1.depth, d1.complete) == (
                 d2.nodes, d2.cutoffs, d2.table_hits, d2.depth, d2.complete)
     assert not all(fast_t.decide(s)[1].complete for s in states[:10])
+    outcomes = {fast_o.decide(s)[1].nodes == 0 for s in states[:10]}
+    assert outcomes == {True, False}  # some searches fit in 150 nodes, some do not
 
 
 def test_a_tiny_table_changes_the_cost_not_the_answer(lib, states):
