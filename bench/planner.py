@@ -1,25 +1,44 @@
-"""Planner figures on the default tables: time per decision, nodes per second, and alpha-beta's
-nodes as a share of plain minimax's (the baseline, searched in the same run on the same states).
+"""Planner figures on the default tables: the two engines' nodes per second on the same states,
+time per decision, alpha-beta's nodes over whole bouts as a share of plain minimax's, the
+bout time and the planning cost per boxer-frame; and the full check that both engines play
+the same game (values, moves, whole bouts).
 
-The states are those a long-versus-long bout meets (strikes sampled with a fixed seed), so
-the searches are the ones a bout asks for, not a hand-picked start position.
+The states are those real bouts meet (strikes drawn with fixed seeds), so the searches are
+the ones a bout asks for, not a hand-picked start position. "Full width" keeps every move the
+pruning rules leave for three decisions, then one (beam ``[64, 64, 64, 1]``).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from planner.bout import run_bout
-from planner.decide import Planner
+from planner.bout import Bout, run_bout
+from planner.compiled import CompiledPlanner
 from planner.game import BoutGame, State
 from planner.library import ActionLibrary, load_library
-from planner.search import Searcher, minimax
-from planner.styles import Rules, load_rules, style
+from planner.search import Searcher
+from planner.styles import Rules, Style, load_rules, style
+
+FULL = (64, 64, 64, 1)
+WIDE = (12, 8, 4, 2)  # the beams issue 17's foresight needs
+FRAME_HZ = 30.0  # boxer-frames: Lee and Lee (2004) plan boxers at 0.3 ms per boxer-frame
+LEE_LEE_MS = 0.3
+
+
+def _config(params_dir: Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    import yaml
+
+    params = yaml.safe_load((params_dir / "params.yaml").read_text())
+    return params, params["planner"]
 
 
 def bout_states(lib: ActionLibrary, cfg: dict[str, Any], a: str, b: str, seconds: float,
@@ -29,100 +48,164 @@ def bout_states(lib: ActionLibrary, cfg: dict[str, Any], a: str, b: str, seconds
     return run_bout(lib, styles, load_rules(cfg), seconds, seed, start_distance=1.1).states
 
 
-def _shares(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any], states: list[State],
-            name: str, beam: tuple[int, ...] | None = None) -> dict[str, float]:
-    """Alpha-beta (ordering + table, one search to the horizon) against minimax, both
-    fighters in style ``name`` (with ``beam`` instead of the style's, if given)."""
-    st = style(cfg, name)
-    if beam is not None:
-        st = dataclasses.replace(st, beam=beam)
-    game = BoutGame(lib, (st, st), rules)
-    ab_nodes, mm_nodes, shares = 0, 0, []
-    for s in states:
-        game.for_decision(s)
-        mm = minimax(game, s, 64)
-        ab = Searcher(game, order=game.order).search(s, 64)
-        if (ab.value, ab.move) != (mm.value, mm.move):
-            raise AssertionError(f"alpha-beta and minimax disagree at t={s.t:.3f}")
-        ab_nodes, mm_nodes = ab_nodes + ab.stats.nodes, mm_nodes + mm.stats.nodes
-        shares.append(ab.stats.nodes / mm.stats.nodes)
-    return {"median_share": round(statistics.median(shares), 4),
-            "total_share": round(ab_nodes / mm_nodes, 4),
+def _with(st: Style, horizon: float | None = None, beam: tuple[int, ...] | None = None) -> Style:
+    return dataclasses.replace(st, horizon_s=horizon or st.horizon_s, beam=beam or st.beam)
+
+
+def compile_seconds(curated: Path) -> dict[str, float]:
+    """Numba's compile time on first use (a fresh cache), then the same from the cache: the
+    first alpha-beta and minimax decisions of a process, less the same searches warm."""
+    code = f"""
+import time, yaml
+from pathlib import Path
+from planner.compiled import CompiledPlanner
+from planner.library import load_library
+from planner.styles import load_rules, style
+cfg = yaml.safe_load(Path({str(curated.parents[1] / "params.yaml")!r}).read_text())["planner"]
+fast = CompiledPlanner(load_library(Path({str(curated)!r})), (style(cfg, "short"),) * 2,
+                       load_rules(cfg))
+s = fast.model.start(1.1)
+cost = []
+for _ in range(2):
+    t0 = time.perf_counter()
+    fast.run(s), fast.run(s, search="minimax")
+    cost.append(time.perf_counter() - t0)
+print(cost[0] - cost[1])
+"""
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        out = [float(subprocess.run([sys.executable, "-c", code], env=env, check=True,
+                                    capture_output=True, text=True).stdout) for _ in range(2)]
+    return {"compile_first_use_s": round(out[0], 2), "load_from_cache_s": round(out[1], 3)}
+
+
+def engine_rates(lib: ActionLibrary, rules: Rules, st: Style, states: list[State],
+                 runs: int) -> dict[str, Any]:
+    """Nodes per second of both engines on the same states (one search to the horizon each,
+    same run, one core); runs alternate so both meet the same machine load."""
+    game, fast = BoutGame(lib, (st, st), rules), CompiledPlanner(lib, (st, st), rules)
+    ref_rates, fast_rates, ref_ms, fast_ms, nodes = [], [], [], [], []
+    for _ in range(runs):
+        rn = rt = fn = ft = 0.0
+        times = []
+        for s in states:
+            game.for_decision(s)
+            t0 = time.perf_counter()
+            ref = Searcher(game, order=game.order).search(s, 64)
+            rt += time.perf_counter() - t0
+            got = fast.run(s, nodes=0, deepening=False)
+            if got.label != ref.move.label or abs(got.value - ref.value) > 1e-9:
+                raise AssertionError(f"the engines disagree at t={s.t:.3f}")
+            rn, fn, ft = rn + ref.stats.nodes, fn + got.nodes, ft + got.seconds
+            times.append(got.seconds)
+        ref_rates.append(rn / rt)
+        fast_rates.append(fn / ft)
+        ref_ms.append(1000 * rt / len(states))
+        fast_ms.append(1000 * statistics.median(times))
+        nodes.append(fn / len(states))
+    ratios = [f / r for f, r in zip(fast_rates, ref_rates, strict=True)]
+    return {"reference_nodes_per_s": round(statistics.median(ref_rates)),
+            "compiled_nodes_per_s": round(statistics.median(fast_rates)),
+            "speedup": round(statistics.median(ratios), 1),
+            "speedup_runs": [round(r, 1) for r in ratios], "speedup_goal": 20.0,
+            "decision_ms_full_width_3s": round(statistics.median(fast_ms), 2),
+            "decision_goal_ms": 50.0, "nodes_per_decision": round(statistics.median(nodes)),
             "states": len(states)}
 
 
-def bench_planner(runs: int, curated: Path) -> dict[str, Any]:
-    import yaml
+def decision_medians(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any],
+                     states: list[State], runs: int) -> dict[str, Any]:
+    """Median time per decision of the compiled planner at horizons 1, 2 and 3 s, with the
+    styles' beam (as bouts decide: deepening under the node budget) and at full width."""
+    out: dict[str, Any] = {}
+    for horizon in (1.0, 2.0, 3.0):
+        for beam, tag in ((None, "beam"), (FULL, "full_width")):
+            st = _with(style(cfg, "long"), horizon, beam)
+            planner = CompiledPlanner(lib, (st, st), rules)
+            med = [statistics.median(planner.decide(s)[1].seconds for s in states)
+                   for _ in range(runs)]
+            out[f"decision_ms_{horizon:.0f}s_{tag}"] = round(1000 * statistics.median(med), 2)
+    return out
 
+
+def _bout(lib: ActionLibrary, rules: Rules, st: Style, seconds: float, seed: int,
+          search: str = "alphabeta", engine: str = "compiled") -> tuple[Bout, float]:
+    t0 = time.perf_counter()
+    bout = run_bout(lib, (st, st), rules, seconds, seed, search=search, engine=engine)
+    return bout, time.perf_counter() - t0
+
+
+def bout_shares(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any]) -> dict[str, Any]:
+    """Alpha-beta's nodes over a whole 20-s bout against plain minimax's on the same bout
+    (checked identical), with and without iterative deepening, at 1 and 3 s."""
+    out: dict[str, Any] = {}
+    for beam, tag in ((None, "beam"), (WIDE, "wide")):
+        for horizon in (1.0, 3.0):
+            st = _with(style(cfg, "long"), horizon, beam)
+            mm, _ = _bout(lib, rules, st, 20.0, 3, search="minimax")
+            key = f"{horizon:.0f}s_{tag}"
+            for deepen in (True, False):
+                ab, _ = _bout(lib, dataclasses.replace(rules, deepen=deepen), st, 20.0, 3)
+                if not ab.table().equals(mm.table()):
+                    raise AssertionError(f"alpha-beta and minimax bouts differ ({key})")
+                name = "deepening" if deepen else "one_search"
+                out[f"alphabeta_share_{name}_{key}"] = round(
+                    ab.summary["nodes"] / mm.summary["nodes"], 4)
+            out[f"minimax_nodes_{key}"] = mm.summary["nodes"]
+    out["alphabeta_share_goal"] = 0.25
+    return out
+
+
+def bench_planner(runs: int, curated: Path) -> dict[str, Any]:
     if not (curated / "action_graph.parquet").exists():
         return {"note": "run `make run` first: the planner bench needs the default tables"}
-    cfg = yaml.safe_load((curated.parents[1] / "params.yaml").read_text())["planner"]
-    lib = load_library(curated)
-    rules = load_rules(cfg)
+    _, cfg = _config(curated.parents[1])
+    lib, rules = load_library(curated), load_rules(cfg)
     states = bout_states(lib, cfg, "long", "long", 30.0)
-    planner = Planner(lib, (style(cfg, "long"), style(cfg, "long")), rules)
-    per_run, rates, depths, complete = [], [], [], []
-    for _ in range(runs):
-        times, nodes = [], 0
-        for s in states:
-            _, d = planner.decide(s)
-            times.append(d.seconds)
-            nodes += d.nodes
-            depths.append(d.depth)
-            complete.append(d.complete)
-        per_run.append(statistics.median(times))
-        rates.append(nodes / sum(times))
-    out: dict[str, Any] = {
-        "decision_ms_3s": round(1000 * statistics.median(per_run), 2),
-        "decision_ms_3s_runs": [round(1000 * t, 2) for t in per_run],
-        "decision_goal_ms": 50.0,
-        "nodes_per_s": round(statistics.median(rates)),
-        "depth_median": statistics.median(depths),
-        "complete_share": round(float(np.mean(complete)), 3),
-        "decisions": len(states),
-    }
-    # As the styles search (their beams), and at full width (every move that survives the
-    # pruning rules: the search's own efficiency, the paper's setting).
-    for name, every, beam, tag in (("short", 2, None, ""), ("infighter", 3, None, ""),
-                                   ("short", 2, (64, 64, 64, 1), "_full_width")):
-        shares = _shares(lib, rules, cfg, states[::every], name, beam)
-        key = f"{style(cfg, name).horizon_s:.0f}s{tag}"
-        out[f"alphabeta_share_{key}"] = shares["median_share"]
-        out[f"alphabeta_total_share_{key}"] = shares["total_share"]
-    out["alphabeta_share_goal_1s"] = 0.25
+    out: dict[str, Any] = compile_seconds(curated)
+    out.update(engine_rates(lib, rules, _with(style(cfg, "long"), 3.0, FULL), states[::3],
+                            max(3, runs // 2)))
+    out.update(decision_medians(lib, rules, cfg, states[::2], max(3, runs // 2)))
+    out.update(bout_shares(lib, rules, cfg))
     return out
 
 
 def bench_bouts(runs: int, curated: Path) -> dict[str, Any]:
-    """A 60-s long-versus-long bout (goal: 10x faster than real time, under 6 s, on one core)
-    and a matchup of 20 bouts on both cores against the same matchup on one."""
-    import time
-
-    import yaml
-
-    from planner.bouts import BoutSpec, play, run_experiments
+    """A 60-s long-versus-long bout with the styles' beam and with ``WIDE`` (goal: under 6 s
+    on one core), the planning cost per boxer-frame, and a matchup of 20 bouts on both cores
+    against the same matchup on one."""
+    from planner.bouts import run_experiments, write_bout
 
     if not (curated / "action_graph.parquet").exists():
         return {"note": "run `make run` first: the bout bench needs the default tables"}
-    params = yaml.safe_load((curated.parents[1] / "params.yaml").read_text())
-    cfg = params["planner"]
-    times, bout = [], None
-    for k in range(runs):
-        t0 = time.perf_counter()
-        bout = play(BoutSpec("bench", "long", "long", 60.0, 100 + k), curated, cfg)
-        times.append(time.perf_counter() - t0)
-    assert bout is not None
-    seconds = statistics.median(times)
-    import tempfile
-
-    from planner.bouts import write_bout
-
+    params, cfg = _config(curated.parents[1])
+    lib, rules = load_library(curated), load_rules(cfg)
+    out: dict[str, Any] = {}
+    for beam, tag in ((None, "beam"), (WIDE, "wide")):
+        st = _with(style(cfg, "long"), beam=beam)
+        times, search_s, bout = [], [], None
+        for k in range(runs):
+            bout, seconds = _bout(lib, rules, st, 60.0, 100 + k)
+            times.append(seconds)
+            search_s.append(bout.summary["search_s"])
+        assert bout is not None
+        out[f"bout_60s_long_long_{tag}_s"] = round(statistics.median(times), 3)
+        out[f"bout_60s_{tag}_runs_s"] = [round(t, 3) for t in times]
+        out[f"bout_60s_{tag}_nodes"] = bout.summary["nodes"]
+        out[f"bout_60s_{tag}_incomplete_decisions"] = bout.summary["incomplete_decisions"]
+        out[f"ms_per_boxer_frame_{tag}"] = round(
+            1000 * statistics.median(search_s) / (60.0 * FRAME_HZ * 2), 4)
+    out["bout_goal_s"] = 6.0
+    out["lee_lee_2004_ms_per_boxer_frame"] = LEE_LEE_MS
+    ref_bout, ref_s = _bout(lib, rules, style(cfg, "long"), 60.0, 100, engine="reference")
+    out["bout_60s_long_long_beam_reference_s"] = round(ref_s, 3)
     writes = []
     for _ in range(runs):
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            write_bout(bout, Path(tmp), curated.parents[0] / "raw", curated, 6)
+            write_bout(ref_bout, Path(tmp), curated.parents[0] / "raw", curated, 6)
             writes.append(time.perf_counter() - t0)
+    out["bout_files_s"] = round(statistics.median(writes), 3)  # parquet, BVH, summary
     matchup = {**params, "experiments": {**params["experiments"], "bouts": 20,
                                          "matchups": {"long_vs_short": ["long", "short"]}}}
     wall = {}
@@ -130,11 +213,58 @@ def bench_bouts(runs: int, curated: Path) -> dict[str, Any]:
         t0 = time.perf_counter()
         run_experiments(curated, matchup, jobs=jobs)
         wall[jobs] = time.perf_counter() - t0
-    return {"bout_60s_long_long_s": round(seconds, 3),
-            "bout_60s_runs_s": [round(t, 3) for t in times],
-            "bout_faster_than_real_time": round(60.0 / seconds, 1), "bout_goal_s": 6.0,
-            "bout_files_s": round(statistics.median(writes), 3),  # parquet, BVH, summary
-            "bout_nodes": bout.summary["nodes"], "bout_decisions": bout.summary["decisions"],
-            "matchup_20_bouts_2_cores_s": round(wall[2], 2),
-            "matchup_20_bouts_1_core_s": round(wall[1], 2),
-            "matchup_speedup": round(wall[1] / wall[2], 2)}
+    out.update({"matchup_20_bouts_2_cores_s": round(wall[2], 2),
+                "matchup_20_bouts_1_core_s": round(wall[1], 2),
+                "matchup_speedup": round(wall[1] / wall[2], 2)})
+    return out
+
+
+def bench_engines(curated: Path, n_states: int = 1000, seeds: int = 10) -> dict[str, Any]:
+    """The full check that the engines play one game: ``n_states`` states from real bouts,
+    each searched at horizons 1, 2 and 3 s with the styles' beam and at full width (one
+    configuration per state, in turn): the same value within 1e-9 and the same move; and
+    ``seeds`` whole bouts whose files are the same bytes."""
+    from planner.bouts import write_bout
+
+    if not (curated / "action_graph.parquet").exists():
+        return {"note": "run `make run` first: the engine check needs the default tables"}
+    params, cfg = _config(curated.parents[1])
+    lib, rules = load_library(curated), load_rules(cfg)
+    states: list[State] = []
+    for seed, (a, b) in enumerate([("long", "short"), ("infighter", "outboxer"),
+                                   ("short", "short"), ("long", "long")] * 4):
+        states += bout_states(lib, cfg, a, b, 30.0, seed)
+    states = states[:n_states]
+    configs = [(h, beam) for h in (1.0, 2.0, 3.0) for beam in (None, FULL)]
+    pairs = {}
+    for h, beam in configs:
+        st = _with(style(cfg, "short"), h, beam)
+        pairs[(h, beam)] = (BoutGame(lib, (st, st), rules), CompiledPlanner(lib, (st, st), rules))
+    worst, moves_differ = 0.0, 0
+    for k, s in enumerate(states):
+        game, fast = pairs[configs[k % len(configs)]]
+        game.for_decision(s)
+        ref = Searcher(game, order=game.order).search(s, 64)
+        got = fast.run(s, nodes=0, deepening=False)
+        worst = max(worst, abs(got.value - ref.value))
+        moves_differ += got.label != ref.move.label
+    same_files = 0
+    blend = int((params.get("graph") or {}).get("blend_frames", 6))
+    for seed in range(seeds):
+        files = []
+        for engine in ("reference", "compiled"):
+            bout = run_bout(lib, (style(cfg, "long"), style(cfg, "short")), rules, 20.0, seed,
+                            engine=engine)
+            with tempfile.TemporaryDirectory() as tmp:
+                write_bout(bout, Path(tmp), curated.parents[0] / "raw", curated, blend)
+                files.append({p: (Path(tmp) / p).read_bytes()
+                              for p in ("bout.parquet", "A.bvh", "B.bvh")})
+        same_files += files[0] == files[1]
+    return {"states_checked": len(states), "max_value_difference": worst,
+            "moves_differing": moves_differ, "bouts_checked": seeds,
+            "bouts_byte_identical": same_files}
+
+
+if __name__ == "__main__":  # python -m bench.planner: the full engine check alone
+    print(json.dumps(bench_engines(Path(__file__).resolve().parents[1] / "data" / "curated"),
+                     indent=2))

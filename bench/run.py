@@ -21,7 +21,7 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.fixtures import SHARED_REAL, long_boxing_file
-from bench.planner import bench_bouts, bench_planner
+from bench.planner import bench_bouts, bench_engines, bench_planner
 from pipeline.bvh import BVHWarning, read_bvh
 
 RESULTS = Path(__file__).resolve().parent / "results.json"
@@ -248,26 +248,34 @@ def main() -> None:
     runs = int(os.environ.get("BENCH_RUNS", "7"))
     results: dict = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0]},
                      "runs": runs}
-    with console.status("BVH read + positions"):
-        results["bvh"] = bench_bvh(runs)
-    with console.status("synthetic generator, 10 minutes at 60 fps"):
-        results["synth"] = bench_synth(max(3, runs // 2))
-    with console.status("features + segment + cluster, 10 and 20 minutes"):
-        results["actions"] = bench_actions(3)
-    with console.status("dvc repro of the default data, stage by stage"):
-        results["pipeline"] = bench_pipeline()
-    with console.status("annotation app: Annotate view and a save"):
-        results["app"] = bench_app(5)
-    with console.status("planner: decisions at 3 s, alpha-beta against minimax at 1 s and 2 s"):
-        results["planner"] = bench_planner(5, CURATED)
-    with console.status("bouts: a 60-s long-versus-long bout, a matchup of 20 bouts"):
-        results["bouts"] = bench_bouts(3, CURATED)
+    # BENCH_ONLY=planner,bouts,engines runs those groups and keeps the others' last figures.
+    only = {g for g in os.environ.get("BENCH_ONLY", "").split(",") if g}
+    if only and RESULTS.exists():
+        results = {**json.loads(RESULTS.read_text()), **results}
+    groups: list[tuple[str, str, Callable[[], dict]]] = [
+        ("bvh", "BVH read + positions", lambda: bench_bvh(runs)),
+        ("synth", "synthetic generator, 10 minutes at 60 fps",
+         lambda: bench_synth(max(3, runs // 2))),
+        ("actions", "features + segment + cluster, 10 and 20 minutes", lambda: bench_actions(3)),
+        ("pipeline", "dvc repro of the default data, stage by stage", bench_pipeline),
+        ("app", "annotation app: Annotate view and a save", lambda: bench_app(5)),
+        ("planner", "planner: both engines, decisions at 1-3 s, alpha-beta over whole bouts",
+         lambda: bench_planner(5, CURATED)),
+        ("bouts", "bouts: a 60-s long-versus-long bout, a matchup of 20 bouts",
+         lambda: bench_bouts(3, CURATED)),
+        ("engines", "both engines on 1,000 states and 10 whole bouts",
+         lambda: bench_engines(CURATED)),
+    ]
+    for name, what, fn in groups:
+        if not only or name in only:
+            with console.status(what):
+                results[name] = fn()
     RESULTS.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
     table = Table(title="Ringside bench (medians)")
     table.add_column("figure")
     table.add_column("value", justify="right")
-    for group in ("bvh", "synth", "actions", "pipeline", "app", "planner", "bouts"):
-        for key, value in results[group].items():
+    for group, _, _ in groups:
+        for key, value in results.get(group, {}).items():
             table.add_row(f"{group}.{key}", str(value))
     console.print(table)
     console.print(f"written to {RESULTS}")
