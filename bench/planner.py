@@ -156,6 +156,20 @@ def bout_shares(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any]) -> dict[s
     return out
 
 
+def time_limit_overshoot(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any],
+                         states: list[State], limit_s: float = 0.02) -> dict[str, Any]:
+    """The time-limited mode (deepening until ``limit_s``): how far past the limit a
+    full-width 3-s decision stops (goal: within 5 ms)."""
+    st = _with(style(cfg, "long"), 3.0, (64,))
+    fast = CompiledPlanner(lib, (st, st), rules)
+    over = [fast.run(s, nodes=0, seconds=limit_s, deepening=True).seconds - limit_s
+            for s in states]
+    return {"time_limit_s": limit_s,
+            "time_limit_overshoot_ms_median": round(1000 * statistics.median(over), 3),
+            "time_limit_overshoot_ms_max": round(1000 * max(over), 3),
+            "time_limit_overshoot_goal_ms": 5.0}
+
+
 def bench_planner(runs: int, curated: Path) -> dict[str, Any]:
     if not (curated / "action_graph.parquet").exists():
         return {"note": "run `make run` first: the planner bench needs the default tables"}
@@ -166,6 +180,7 @@ def bench_planner(runs: int, curated: Path) -> dict[str, Any]:
     out.update(engine_rates(lib, rules, _with(style(cfg, "long"), 3.0, FULL), states[::3],
                             max(3, runs // 2)))
     out.update(decision_medians(lib, rules, cfg, states[::2], max(3, runs // 2)))
+    out.update(time_limit_overshoot(lib, rules, cfg, states[::2]))
     out.update(bout_shares(lib, rules, cfg))
     return out
 
