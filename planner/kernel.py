@@ -493,7 +493,7 @@ def _tick(ctr, ctl) -> bool:  # type: ignore[no-untyped-def]
     ctr[N_NODES] += 1
     if ctr[N_NODES] >= ctr[N_BUDGET]:
         ctr[N_OUT] = 1
-    elif ctl[CTL_DEADLINE] < INF and ctr[N_NODES] % 256 == 0 and _clock() >= ctl[
+    elif ctl[CTL_DEADLINE] < INF and ctr[N_NODES] % 64 == 0 and _clock() >= ctl[
             CTL_DEADLINE]:
         ctr[N_OUT] = 1
     return ctr[N_OUT] != 0
