@@ -124,6 +124,7 @@ stages:
       - data/curated/actions.parquet
       - ${data.interim}/frames
       - pipeline/interactions.py
+      - pipeline/timing_plots.py
     params:
       - interactions.window
       - interactions.contact_m
@@ -213,11 +214,15 @@ stages:
         - planner/styles.py
         - planner/game.py
         - planner/search.py
+        - planner/kernel.py
+        - planner/packed.py
+        - planner/compiled.py
         - planner/decide.py
         - planner/bout.py
         - planner/bouts.py
         - planner/export.py
         - planner/animation.py
+        - pipeline/stick_figure.py
       params:
         - planner
         - graph.blend_frames
@@ -236,6 +241,9 @@ stages:
       - planner/styles.py
       - planner/game.py
       - planner/search.py
+      - planner/kernel.py
+      - planner/packed.py
+      - planner/compiled.py
       - planner/decide.py
       - planner/bout.py
       - planner/bouts.py

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from planner.game import SIDES, BoutGame, Move, State
 from planner.library import ActionLibrary, load_library
@@ -12,6 +13,7 @@ from planner.search import Budget, Searcher, minimax
 from planner.styles import Rules, Style, load_rules, style
 
 SEARCHES = ("alphabeta", "minimax")
+ENGINES = ("compiled", "reference")  # the same game; compiled is planner.kernel (numba)
 _MAX_DEPTH = 64  # decisions; the horizon ends every line long before (actions last >= 0.1 s)
 
 
@@ -50,7 +52,11 @@ class Planner:
         else:
             budget = Budget(seconds=self.rules.budget_s, nodes=self.rules.budget_nodes,
                             depth=_MAX_DEPTH)
-            result = Searcher(game, order=game.order).best(state, budget)
+            searcher = Searcher(game, order=game.order)
+            if deepens(self.rules):
+                result = searcher.best(state, budget)
+            else:
+                result = searcher.once(state, _MAX_DEPTH, budget)
         move = result.move
         if move is None:  # cannot happen while the horizon lies ahead; say so if it does
             raise RuntimeError(f"no move found at t={state.t:.3f} s")
@@ -60,8 +66,31 @@ class Planner:
                               st.nodes, st.cutoffs, st.table_hits, st.depth, complete, st.seconds)
 
 
+def deepens(rules: Rules) -> bool:
+    """Whether decisions deepen iteratively: under a time limit always (an answer at any
+    time), under a node budget as ``planner.budget.deepen`` says."""
+    return rules.deepen or math.isfinite(rules.budget_s)
+
+
+class Decider(Protocol):
+    def decide(self, state: State) -> tuple[Move, Decision]: ...
+
+
+def make_planner(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
+                 search: str = "alphabeta", engine: str = "compiled") -> Decider:
+    """The planner of ``engine``: ``compiled`` (planner.compiled) or ``reference``."""
+    if engine == "reference":
+        return Planner(library, styles, rules, search)
+    if engine == "compiled":
+        from planner.compiled import CompiledPlanner
+
+        return CompiledPlanner(library, styles, rules, search)
+    raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+
+
 def planner_from_params(curated: Path, params: dict[str, Any], a: str, b: str,
-                        search: str = "alphabeta") -> Planner:
+                        search: str = "alphabeta", engine: str = "compiled") -> Decider:
     """A planner over the curated tables with styles ``a`` and ``b`` from params.yaml."""
     cfg = params.get("planner") or {}
-    return Planner(load_library(curated), (style(cfg, a), style(cfg, b)), load_rules(cfg), search)
+    return make_planner(load_library(curated), (style(cfg, a), style(cfg, b)), load_rules(cfg),
+                        search, engine)
