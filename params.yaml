@@ -205,12 +205,13 @@ planner:
   default_damage: 1.0      # attacks the table above does not list (annotators' new labels)
   reactions: {body_shot: body_hit, front_kick: body_hit, roundhouse_kick: stagger}
   default_reaction: head_hit
-  # Per decision (iterative deepening). Nodes keep bouts the same on any machine; a time
-  # limit (seconds, > 0) makes them depend on the machine's speed, so it is off (0) by default.
-  # deepen: iterative deepening under the node budget (a time limit always deepens); off,
-  # one search to the horizon (fewer nodes, README "The planner, measured"). table_entries
+  # Per decision. Nodes keep bouts the same on any machine; a time limit (seconds, > 0) makes
+  # them depend on the machine's speed, so it is off (0) by default. deepen: iterative
+  # deepening under the node budget (a time limit always deepens); off (the default), one
+  # search to the horizon: over whole bouts it visits 65-67% of minimax's nodes with the
+  # styles' beams against 126-209% when deepening (README "The planner, measured"). table_entries
   # bounds the compiled engine's transposition table (48 bytes an entry).
-  budget: {nodes: 20000, seconds: 0, deepen: true, table_entries: 262144}
+  budget: {nodes: 20000, seconds: 0, deepen: false, table_entries: 262144}
   # A style: horizon (s), preferred range (m, pelvis to pelvis), the objective's weights, and
   # beam: the moves kept at each decision ahead after pruning (best immediate effect first;
   # the last width holds after). Short horizons search wide, long ones narrow, in about the
