@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from typing import Any
 
@@ -13,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from pipeline.clustering import ActionClusterer, propagate_labels
+from pipeline.config import ClusterConfig, SegmentConfig, Taxon, as_section, as_taxonomy
 from pipeline.descriptors import descriptors, segment_geometry
 from pipeline.segmentation import (
     BoundaryDetector,
@@ -32,12 +34,13 @@ def human_edits(labels: pd.DataFrame, take_id: str, fighter: str, fps: float) ->
     return HumanEdit(tuple(sorted({x for s in spans for x in s})), tuple(spans))
 
 
-def segment_take(features: pd.DataFrame, labels: pd.DataFrame, cfg: Mapping[str, Any],
-                 fps: float) -> pd.DataFrame:
-    """Segments of both fighters of one take."""
+def segment_take(features: pd.DataFrame, labels: pd.DataFrame,
+                 cfg: SegmentConfig | Mapping[str, Any], fps: float) -> pd.DataFrame:
+    """Segments of both fighters of one take (``cfg``: params.yaml's ``segment``)."""
+    cfg = as_section(SegmentConfig, cfg, "segment")
     parts = []
-    act_cfg = cfg.get("activity", {})
-    det_cfg = {k: v for k, v in cfg.items() if k != "activity"}
+    act_cfg = dataclasses.asdict(cfg.activity)
+    det_cfg = cfg.detector_params()
     for fighter, feats in features.groupby("fighter", sort=True):
         feats = feats.sort_values("frame").reset_index(drop=True)
         take_id = str(feats["take_id"].iloc[0])
@@ -64,11 +67,15 @@ def _seed_rows(segs: pd.DataFrame, labels: pd.DataFrame, fps: float) -> dict[int
 
 
 def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFrame],
-                  segments: pd.DataFrame, labels: pd.DataFrame, cfg: Mapping[str, Any],
-                  taxonomy: Mapping[str, Mapping[str, Any]],
+                  segments: pd.DataFrame, labels: pd.DataFrame,
+                  cfg: ClusterConfig | Mapping[str, Any],
+                  taxonomy: Mapping[str, Taxon] | Mapping[str, Mapping[str, Any]],
                   fps: Mapping[str, float]) -> pd.DataFrame:
     """The actions table over all takes: cluster every fighter's segments together, spread
-    annotators' labels, name categories from the taxonomy, add the planner's geometry."""
+    annotators' labels, name categories from the taxonomy, add the planner's geometry
+    (``cfg``: params.yaml's ``cluster``)."""
+    cfg = as_section(ClusterConfig, cfg, "cluster")
+    taxa = as_taxonomy(taxonomy)
     rows, descs = [], []
     for (take_id, fighter), segs in segments.groupby(["take_id", "fighter"], sort=True):
         feats = features[take_id]
@@ -77,7 +84,7 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
         fr = fr[fr["fighter"] == fighter].sort_values("frame").reset_index(drop=True)
         segs = segs.sort_values("segment_id").reset_index(drop=True)
         geometry = segment_geometry(mine, fr, segs)
-        desc, weights = descriptors(mine, segs, samples=int(cfg.get("samples", 8)))
+        desc, weights = descriptors(mine, segs, samples=cfg.samples)
         descs.append(desc)
         seeds = _seed_rows(segs, labels[(labels["take_id"] == take_id)
                                         & (labels["fighter"] == fighter)], fps[take_id])
@@ -86,22 +93,18 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
         rows.append(part)
     table = pd.concat(rows, ignore_index=True)
     X = np.concatenate(descs)
-    clusterer = ActionClusterer(n_clusters=cfg.get("n_clusters", 25),
-                                k_range=tuple(cfg.get("k_range", (10, 40))),
-                                n_components=cfg.get("pca_variance", 0.98),
-                                feature_weights=weights,
-                                method=str(cfg.get("method", "spectral")),
-                                affinity_neighbors=int(cfg.get("affinity_neighbors", 10)),
-                                random_state=int(cfg.get("seed", 0)))
+    clusterer = ActionClusterer(n_clusters=cfg.n_clusters, k_range=cfg.k_range,
+                                n_components=cfg.pca_variance, feature_weights=weights,
+                                method=cfg.method, affinity_neighbors=cfg.affinity_neighbors,
+                                random_state=cfg.seed)
     named = table["seed_label"].where(table["seed_label"].notna(), None)
     clusterer.fit(X, list(named))
     table["cluster_id"] = clusterer.labels_.astype(np.int32)
     embedded = clusterer.embed(X)
     seeds = {i: str(s) for i, s in enumerate(table["seed_label"]) if pd.notna(s)}
     labels_out, confidence = propagate_labels(embedded, seeds,
-                                              n_neighbors=int(cfg.get("n_neighbors", 3)),
-                                              method=str(cfg.get("propagation", "knn")),
-                                              alpha=float(cfg.get("alpha", 0.2)))
+                                              n_neighbors=cfg.n_neighbors,
+                                              method=cfg.propagation, alpha=cfg.alpha)
     names, sources = [], []
     for i, lab in enumerate(labels_out):
         if i in seeds:
@@ -116,9 +119,10 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
     table["label"] = names
     table["label_source"] = sources
     table["confidence"] = np.where(np.array(sources) == "cluster", 0.0, confidence)
-    fallback = str(cfg.get("unknown_category", "transition"))
-    table["category"] = [str(taxonomy.get(n, {}).get("category", fallback)) for n in names]
-    table["limb"] = [taxonomy.get(n, {}).get("limb", g) if c == "attack" else None
+    fallback = cfg.unknown_category
+    table["category"] = [taxa[n].category if n in taxa else fallback for n in names]
+    table["limb"] = [(taxa[n].limb if n in taxa and taxa[n].limb else g) if c == "attack"
+                     else None
                      for n, c, g in zip(names, table["category"], table["limb_guess"], strict=True)]
     table["impact_t"] = np.where(table["category"] == "attack", table["impact_guess_t"], np.nan)
     return table.drop(columns=["seed_label", "limb_guess", "impact_guess_t"])

@@ -25,13 +25,15 @@ import pyarrow as pa
 import pyarrow.csv as pcsv
 from scipy.spatial.transform import Rotation
 
+from pipeline.errors import RingsideError
+
 CHANNEL_NAMES: tuple[str, ...] = (
     "Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"
 )
 _CHANNEL_BY_LOWER = {c.lower(): c for c in CHANNEL_NAMES}
 
 
-class BVHError(ValueError):
+class BVHError(RingsideError):
     """A BVH file that cannot be read; the message names the file, the line and what was expected."""
 
 

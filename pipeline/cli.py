@@ -14,9 +14,11 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from pipeline.params import load_params, section
+from pipeline.config import check_section, load_config
+from pipeline.errors import RingsideError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Ringside: paired sparring captures to curated action tables and bouts.")
@@ -27,17 +29,27 @@ ParamsOpt = Annotated[Path, typer.Option("--params", help="params.yaml to read")
 
 
 def one_line_errors(func: F) -> F:
-    """Turn the project's ValueError subclasses into 'error: ...' and exit code 1."""
+    """Turn bad input (RingsideError) and failed file operations (OSError) into one
+    'error: ...' line and exit code 1; any other exception is a bug and keeps its traceback."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return func(*args, **kwargs)
-        except (ValueError, OSError) as exc:
-            console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
-            raise typer.Exit(code=1) from None
+        except RingsideError as exc:
+            _error_line(str(exc))
+        except OSError as exc:
+            where = f"{exc.filename}: " if exc.filename else ""
+            _error_line(f"{where}{exc.strerror or exc}")
 
     return wrapper  # type: ignore[return-value]
+
+
+def _error_line(message: str) -> None:
+    # escape: a message's own brackets ("[x, y, z]") are text, not rich markup.
+    console.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True)
+    raise typer.Exit(code=1)
+
 
 
 def progress_bar() -> Progress:
@@ -82,21 +94,20 @@ def ingest(
     from pipeline.ingest import discover_takes
     from pipeline.ingest import ingest as run_ingest
 
-    p = load_params(params if params.exists() else None)
-    skeletons = section(p, "skeletons")
+    cfg = load_config(params)
     if strict is None:
-        strict = bool(section(p, "ingest").get("strict", False))
+        strict = cfg.ingest.strict
     bar, advance = _stage_progress("ingest", len(discover_takes(raw)))
     with bar:
-        report = run_ingest(raw, out, skeletons=skeletons, strict=strict, progress=advance,
-                            jobs=int(section(p, "data").get("jobs", 1)))
+        report = run_ingest(raw, out, skeletons=cfg.skeletons, strict=strict, progress=advance,
+                            jobs=cfg.data.jobs)
     console.print(f"ingest: {report.takes_read} take(s), {report.frames} frame rows, "
                   f"{len(report.warnings)} warning(s), {len(report.failed)} failed")
     for failure in report.failed:
         console.print(f"[yellow]skipped[/] {failure['take']}: {failure['error']}",
                       highlight=False, soft_wrap=True)
     if report.takes_read == 0:
-        raise ValueError(f"{raw}: no take could be ingested")
+        raise RingsideError(f"{raw}: no take could be ingested")
 
 
 @app.command()
@@ -114,12 +125,12 @@ def synth(
     """Generate seeded synthetic paired-sparring takes with their ground truth."""
     from pipeline.synth.generate import generate
 
-    cfg = dict(section(load_params(params if params.exists() else None), "synth"))
+    config = load_config(params)
+    cfg = dict(config.document["synth"])
     for key, value in (("takes", takes), ("seconds", seconds), ("seed", seed), ("fps", fps)):
         if value is not None:
             cfg[key] = value
-    if not cfg:
-        raise ValueError(f"{params}: no 'synth' section; the generator reads every number there")
+    check_section("synth", cfg, f"{config.source} with the options")  # the same ranges
     bar, advance = _stage_progress("synth", int(cfg.get("takes", 0)))
     with bar:
         ids = generate(cfg, out, labels, progress=advance)
@@ -172,7 +183,7 @@ def label(
 
     known = {p.name for p in discover_takes(raw)}
     if take not in known:
-        raise ValueError(f"take {take!r} is not one of the takes in {raw} "
+        raise RingsideError(f"--take: {take!r} is not one of the takes in {raw} "
                          f"({', '.join(sorted(known)) or 'none'})")
     store = LabelStore(labels_dir / "labels.sqlite")
     result = store.save([Edit(take, fighter, start, end, "label", value)], annotator=annotator,
@@ -193,13 +204,13 @@ def summary(
     import pandas as pd
     from rich.table import Table
 
-    data_cfg = section(load_params(params if params.exists() else None), "data")
-    raw = raw if raw is not None else Path(data_cfg.get("raw", "data/raw"))
-    interim = interim if interim is not None else Path(data_cfg.get("interim", "data/interim"))
+    data_cfg = load_config(params).data
+    raw = raw if raw is not None else Path(data_cfg.raw)
+    interim = interim if interim is not None else Path(data_cfg.interim)
 
     report_path = interim / "ingest_report.json"
     if not report_path.exists():
-        raise ValueError(f"{report_path}: not there yet; run 'dvc repro' (or 'make run') first")
+        raise RingsideError(f"{report_path}: not there yet; run 'dvc repro' (or 'make run') first")
     report = json.loads(report_path.read_text())
     out = Console()
     out.print(f"[bold]takes[/] {report['takes_read']}  [bold]frame rows[/] {report['frames']}  "
@@ -270,7 +281,7 @@ def features(
     """Per-frame kinematic and opponent-relative features of every take."""
     from pipeline.stages import run_features
 
-    jobs = int(section(load_params(params if params.exists() else None), "data").get("jobs", 1))
+    jobs = load_config(params).data.jobs
     bar, advance = _stage_progress("features", len(list((interim / "frames").glob("*.parquet"))))
     with bar:
         done = run_features(interim, advance, jobs=jobs)
@@ -287,7 +298,7 @@ def segment(
     """Automatic action boundaries, annotators' boundaries winning: segments.parquet."""
     from pipeline.stages import run_segment
 
-    cfg = section(load_params(params if params.exists() else None), "segment")
+    cfg = load_config(params).segment
     bar, advance = _stage_progress("segment", len(list((interim / "features").glob("*.parquet"))))
     with bar:
         segs = run_segment(interim, labels, cfg, advance)
@@ -307,9 +318,9 @@ def cluster(
     """Cluster segments into action classes, spread labels: curated/actions.parquet."""
     from pipeline.stages import run_cluster
 
-    p = load_params(params if params.exists() else None)
+    cfg = load_config(params)
     with console.status("clustering segments"):
-        actions = run_cluster(interim, labels, out, section(p, "cluster"), section(p, "taxonomy"))
+        actions = run_cluster(interim, labels, out, cfg.cluster, cfg.taxonomy)
     counts = actions["label_source"].value_counts().to_dict()
     console.print(f"cluster: {len(actions)} actions in {actions['cluster_id'].nunique()} clusters; "
                   + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
@@ -325,7 +336,7 @@ def interactions(
     """Attack -> response pairing, outcomes, the offense/defense table and delay plots."""
     from pipeline.stages import run_interactions
 
-    cfg = section(load_params(params if params.exists() else None), "interactions")
+    cfg = load_config(params).interactions
     n = len(list((interim / "frames").glob("*.parquet")))
     bar, advance = _stage_progress("interactions", n)
     with bar:
@@ -345,7 +356,7 @@ def graph(
     """Frame-level motion graph and the action-level state machine: action_graph.parquet."""
     from planner.stage import run_graph
 
-    cfg = section(load_params(params if params.exists() else None), "graph")
+    cfg = load_config(params).graph
     with console.status("building the motion graph"):
         report = run_graph(interim, curated, cfg)
     for fighter, r in report.items():
@@ -368,8 +379,7 @@ def metrics(
     from pipeline.stages import run_metrics
 
     with console.status("measuring against the truth"):
-        result = run_metrics(raw, interim, curated, labels,
-                             load_params(params if params.exists() else None), out)
+        result = run_metrics(raw, interim, curated, labels, load_config(params), out)
     if "current_labels" in result:
         m = result["current_labels"]
         console.print(f"metrics: boundary F1 {m['boundary_f1']}, Hungarian {m['hungarian_accuracy']}, "
@@ -383,8 +393,9 @@ def metrics(
 def bout(
     a: Annotated[str, typer.Option("--a", help="fighter A's style (params.yaml planner.styles)")],
     b: Annotated[str, typer.Option("--b", help="fighter B's style")],
-    seconds: Annotated[float, typer.Option(help="length of the bout")] = 30.0,
-    seed: Annotated[int, typer.Option(help="the bout's seed (strike outcomes, start distance)")] = 0,
+    seconds: Annotated[float, typer.Option(help="length of the bout", min=0.1, max=3600.0)] = 30.0,
+    seed: Annotated[int, typer.Option(help="the bout's seed (strike outcomes, start distance)",
+                                      min=0)] = 0,
     search: Annotated[str, typer.Option(help="alphabeta or minimax")] = "alphabeta",
     tables: Annotated[Path, typer.Option("--tables", help="curated tables")] = Path("data/curated"),
     raw: Annotated[Path, typer.Option(help="source take folders (for the BVH clips)")] = Path(
@@ -396,13 +407,19 @@ def bout(
     """Plan one bout and write bout.parquet, A.bvh, B.bvh, summary.json (and bout.html)."""
     from planner.bouts import BoutSpec, play, write_bout
 
-    doc = load_params(params if params.exists() else None)
-    cfg = section(doc, "planner")
-    blend = int(section(doc, "graph").get("blend_frames", 6))
+    config = load_config(params)
+    if out.exists() and not out.is_dir():
+        raise RingsideError(f"--out: {out} is a file; expected a bout folder to write into")
+    for option, name in (("--a", a), ("--b", b)):
+        if name not in config.planner.styles:
+            raise RingsideError(f"{option}: unknown style {name!r}; {config.source} "
+                                f"planner.styles has {', '.join(config.planner.styles)}")
     with console.status(f"planning {a} vs {b}, {seconds:g} s"):
-        result = play(BoutSpec(out.name, a, b, seconds, seed), tables, cfg, search)
+        result = play(BoutSpec(out.name, a, b, seconds, seed), tables,
+                      config.document["planner"], search)
     with console.status("stitching the motion"):
-        summary = write_bout(result, out, raw, tables, blend, html)
+        summary = write_bout(result, out, raw, tables, config.graph.blend_frames, html,
+                             skeletons=config.skeletons)
     console.print(f"bout {a} vs {b}: hits A {summary['hits']['A']} B {summary['hits']['B']}, "
                   f"defenses A {summary['defenses']['A']} B {summary['defenses']['B']}, "
                   f"mean distance {summary['mean_distance_m']:.2f} m, {summary['decisions']} "
@@ -420,7 +437,7 @@ def bouts(
     """The bouts listed under bouts.list in params.yaml, each into its own folder."""
     from planner.bouts import bout_specs, run_bouts
 
-    doc = load_params(params if params.exists() else None)
+    doc = load_config(params).document
     bar, advance = _stage_progress("bouts", len(bout_specs(doc)))
     with bar:
         report = run_bouts(tables, raw, out, doc, advance)
@@ -442,12 +459,14 @@ def experiments(
     """The paper's experiments: seeded bouts per matchup, the four claims checked."""
     from planner.bouts import experiments_frame, run_experiments, write_experiments
 
-    doc = load_params(params if params.exists() else None)
+    config = load_config(params)
+    doc = config.document
     if bouts_per_matchup is not None:
-        doc = {**doc, "experiments": {**section(doc, "experiments"), "bouts": bouts_per_matchup}}
-    ex = section(doc, "experiments")
-    total = int(ex.get("bouts", 20)) * len(ex.get("matchups") or {})
-    jobs = int(section(doc, "data").get("jobs", 1))
+        doc = {**doc, "experiments": {**doc["experiments"], "bouts": bouts_per_matchup}}
+        check_section("experiments", doc["experiments"], f"{config.source} with --bouts")
+    ex = doc["experiments"]
+    total = int(ex["bouts"]) * len(ex["matchups"])
+    jobs = int(doc["data"]["jobs"])
     bar, advance = _stage_progress("experiments", total)
     with bar:
         report = run_experiments(tables, doc, jobs, advance)

@@ -101,26 +101,34 @@ def resample(positions: np.ndarray, frame_time: float, target_frame_time: float,
     return out.reshape(n_target, *positions.shape[1:])
 
 
-def load_fighters(take: TakeSpec, skeletons: Mapping[str, Mapping[str, str]] | None = None,
-                  *, place: bool = True) -> dict[str, FighterFrames]:
-    """Both fighters of a take as canonical positions in metres (placed unless ``place=False``)."""
+def joint_map_of(take: TakeSpec, skeletons: Mapping[str, Mapping[str, str]] | None
+                 ) -> Mapping[str, str] | None:
+    """The joint map the take names (None for ``skeleton: auto``); an unknown name is an error."""
     skeletons = skeletons or {}
-    if take.skeleton != "auto" and take.skeleton not in skeletons:
+    if take.skeleton == "auto":
+        return None
+    if take.skeleton not in skeletons:
         raise TakeError(f"{take.folder / 'take.yaml'}: field 'skeleton': no joint map named "
                         f"{take.skeleton!r} under 'skeletons' in params.yaml (have: "
                         f"{', '.join(skeletons) or 'none'})")
-    joint_map = skeletons.get(take.skeleton) if take.skeleton != "auto" else None
+    return skeletons[take.skeleton]
+
+
+def load_fighters(take: TakeSpec, skeletons: Mapping[str, Mapping[str, str]] | None = None,
+                  *, place: bool = True) -> dict[str, FighterFrames]:
+    """Both fighters of a take as canonical positions in metres (placed unless ``place=False``)."""
+    joint_map = joint_map_of(take, skeletons)
     motions: dict[Path, Motion] = {}
     out: dict[str, FighterFrames] = {}
     shared = take.fighters["A"].file == take.fighters["B"].file
-    for k, fid in enumerate(FIGHTERS):
+    for fid in FIGHTERS:
         spec = take.fighters[fid]
         if spec.file not in motions:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", BVHWarning)  # kept on Motion.warnings instead
                 motions[spec.file] = read_bvh(spec.file)
         motion = motions[spec.file]
-        root = spec.root if spec.root is not None else (k if shared else 0)
+        root = take.root_of(fid)
         if spec.root is None and not shared and len(motion.roots) > 1:
             raise TakeError(f"{take.folder / 'take.yaml'}: field 'fighters.{fid}.root': "
                             f"{spec.file.name} holds {len(motion.roots)} ROOT hierarchies; "

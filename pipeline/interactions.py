@@ -13,12 +13,14 @@ delay quantiles, success rate, and the best timing (the delay bin with the best 
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from pipeline.config import InteractionsConfig, as_section, load_config
 from pipeline.features import joint_positions
 from pipeline.skeleton import CANONICAL_JOINTS
 
@@ -30,13 +32,14 @@ RESPONSE_COLUMNS = ["take_id", "attacker", "attack_segment_id", "attack_label", 
 
 
 def take_responses(actions: pd.DataFrame, frames: pd.DataFrame,
-                   cfg: Mapping[str, Any]) -> pd.DataFrame:
-    """Responses of one take (both fighters' actions and frames)."""
-    window = cfg.get("window", {})
-    before, after = float(window.get("before_s", 0.1)), float(window.get("after_s", 0.15))
-    contact = float(cfg.get("contact_m", 0.125))
+                   cfg: InteractionsConfig | Mapping[str, Any]) -> pd.DataFrame:
+    """Responses of one take (both fighters' actions and frames; ``cfg``: params.yaml's
+    ``interactions``)."""
+    cfg = as_section(InteractionsConfig, cfg, "interactions")
+    before, after = cfg.window.before_s, cfg.window.after_s
+    contact = cfg.contact_m
     # Proposals the labeller is unsure of are for review, not for the table.
-    min_conf = float(cfg.get("min_defense_confidence", 0.0))
+    min_conf = cfg.min_defense_confidence
     pos = {f: joint_positions(g.sort_values("frame")) for f, g in frames.groupby("fighter")}
     targets = [CANONICAL_JOINTS.index(j) for j in TARGET_JOINTS]
     rows = []
@@ -81,10 +84,18 @@ TABLE_COLUMNS = ["attack_label", "defense_label", "count", "share", "success_rat
                  "best_delay_success_rate"]
 
 
-def offense_defense(responses: pd.DataFrame, cfg: Mapping[str, Any]) -> pd.DataFrame:
-    """The offense/defense table (see module docstring)."""
-    bin_s = float(cfg.get("timing_bin_s", 0.05))
-    min_count = int(cfg.get("timing_min_count", 3))
+def offense_defense(responses: pd.DataFrame,
+                    cfg: InteractionsConfig | Mapping[str, Any]) -> pd.DataFrame:
+    """The offense/defense table (see module docstring; ``cfg``: params.yaml's
+    ``interactions``, e.g. ``load_config(path).interactions``)."""
+    if isinstance(cfg, Mapping) and not cfg:
+        # Until the app passes its configuration: the project's numbers, never code defaults.
+        warnings.warn("offense_defense(responses, {}): pass load_config(path).interactions; "
+                      "reading ./params.yaml", DeprecationWarning, stacklevel=2)
+        cfg = load_config().interactions
+    cfg = as_section(InteractionsConfig, cfg, "interactions")
+    bin_s = cfg.timing_bin_s
+    min_count = cfg.timing_min_count
     rows = []
     r = responses.assign(defense=responses["defense_label"].fillna("none"))
     for attack, g in r.groupby("attack_label", sort=True):

@@ -19,6 +19,8 @@ from typing import Literal, TypeAlias
 
 import pandas as pd
 
+from pipeline.errors import RingsideError
+
 Operation: TypeAlias = Literal["label", "verify", "undo"]
 OPERATIONS: tuple[str, ...] = ("label", "verify", "undo")
 MAX_LABEL_LENGTH = 64
@@ -40,7 +42,7 @@ CREATE INDEX IF NOT EXISTS events_take ON events (take_id, event_id);
 """
 
 
-class LabelStoreError(ValueError):
+class LabelStoreError(RingsideError):
     """An edit the store refuses; the message names the field and what was expected."""
 
 

@@ -7,10 +7,12 @@ from typing import Any
 
 import yaml
 
+from pipeline.errors import RingsideError
+
 DEFAULT_PARAMS = Path("params.yaml")
 
 
-class ParamsError(ValueError):
+class ParamsError(RingsideError):
     """params.yaml missing, unreadable, or without a field a stage needs."""
 
 

@@ -16,6 +16,8 @@ from typing import Literal, TypeAlias
 
 import numpy as np
 
+from pipeline.errors import RingsideError
+
 CANONICAL_JOINTS: tuple[str, ...] = (
     "pelvis", "spine", "chest", "neck", "head",
     "l_shoulder", "l_elbow", "l_wrist", "r_shoulder", "r_elbow", "r_wrist",
@@ -52,7 +54,7 @@ _SIDE_PATTERNS: tuple[tuple[re.Pattern[str], int], ...] = (
 )
 
 
-class SkeletonError(ValueError):
+class SkeletonError(RingsideError):
     """A rig that cannot be mapped onto the canonical joints."""
 
 

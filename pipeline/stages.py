@@ -15,6 +15,17 @@ import pandas as pd
 import pyarrow.parquet as pq
 
 from pipeline.actions import build_actions, segment_take
+from pipeline.config import (
+    ClusterConfig,
+    Config,
+    InteractionsConfig,
+    SegmentConfig,
+    Taxon,
+    as_section,
+    as_taxonomy,
+    config_from_document,
+)
+from pipeline.errors import RingsideError
 from pipeline.features import take_features
 from pipeline.interactions import delay_figure, delay_histogram, offense_defense, take_responses
 from pipeline.io import write_json, write_table
@@ -32,7 +43,7 @@ from pipeline.schemas import (
 Progress = Callable[[str], None] | None
 
 
-class StageError(ValueError):
+class StageError(RingsideError):
     """A stage whose inputs are missing or empty; the message says which and what to run."""
 
 
@@ -77,7 +88,8 @@ def load_features(interim: Path) -> tuple[dict[str, pd.DataFrame], dict[str, flo
 
 
 def segment_all(feats: dict[str, pd.DataFrame], fps: Mapping[str, float], labels: pd.DataFrame,
-                cfg: Mapping[str, Any], progress: Progress = None) -> pd.DataFrame:
+                cfg: SegmentConfig | Mapping[str, Any], progress: Progress = None) -> pd.DataFrame:
+    cfg = as_section(SegmentConfig, cfg, "segment")  # checked once, before any take
     parts = []
     for take_id in sorted(feats):
         parts.append(segment_take(feats[take_id], labels, cfg, fps[take_id]))
@@ -86,7 +98,7 @@ def segment_all(feats: dict[str, pd.DataFrame], fps: Mapping[str, float], labels
     return pd.concat(parts, ignore_index=True)
 
 
-def run_segment(interim: Path, labels_dir: Path, cfg: Mapping[str, Any],
+def run_segment(interim: Path, labels_dir: Path, cfg: SegmentConfig | Mapping[str, Any],
                 progress: Progress = None) -> pd.DataFrame:
     feats, fps = load_features(interim)
     segments = segment_all(feats, fps, load_labels(labels_dir), cfg, progress)
@@ -98,8 +110,10 @@ def load_frames(interim: Path, take_ids: list[str]) -> dict[str, pd.DataFrame]:
     return {t: pd.read_parquet(Path(interim) / "frames" / f"{t}.parquet") for t in take_ids}
 
 
-def run_cluster(interim: Path, labels_dir: Path, curated: Path, cfg: Mapping[str, Any],
-                taxonomy: Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
+def run_cluster(interim: Path, labels_dir: Path, curated: Path,
+                cfg: ClusterConfig | Mapping[str, Any],
+                taxonomy: Mapping[str, Taxon] | Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
+    cfg, taxonomy = as_section(ClusterConfig, cfg, "cluster"), as_taxonomy(taxonomy)
     feats, fps = load_features(interim)
     seg_path = Path(interim) / "segments.parquet"
     if not seg_path.exists():
@@ -111,10 +125,11 @@ def run_cluster(interim: Path, labels_dir: Path, curated: Path, cfg: Mapping[str
     return actions
 
 
-def run_interactions(interim: Path, curated: Path, cfg: Mapping[str, Any],
+def run_interactions(interim: Path, curated: Path, cfg: InteractionsConfig | Mapping[str, Any],
                      progress: Progress = None) -> tuple[pd.DataFrame, pd.DataFrame]:
     """actions + frames -> responses.parquet, offense_defense.parquet and the delay plots
     (plots/delays.csv for ``dvc plots show``, plots/delays.html to open in a browser)."""
+    cfg = as_section(InteractionsConfig, cfg, "interactions")
     path = Path(curated) / "actions.parquet"
     if not path.exists():
         raise StageError(f"{path}: not there; run 'ringside cluster' first")
@@ -133,12 +148,12 @@ def run_interactions(interim: Path, curated: Path, cfg: Mapping[str, Any],
                 Path(curated) / "offense_defense.parquet")
     plots = Path(curated) / "plots"
     plots.mkdir(parents=True, exist_ok=True)
-    hist = delay_histogram(responses, float(cfg.get("plot_bin_s", 0.025)))
+    hist = delay_histogram(responses, cfg.plot_bin_s)
     from pipeline.io import atomic_writer
 
     with atomic_writer(plots / "delays.csv", "w") as fh:
         hist.to_csv(fh, index=False, lineterminator="\n")
-    html = delay_figure(responses, table, float(cfg.get("plot_bin_s", 0.025))).to_html(
+    html = delay_figure(responses, table, cfg.plot_bin_s).to_html(
         include_plotlyjs=True, full_html=True, div_id="delays")  # opens offline
     with atomic_writer(plots / "delays.html", "w") as fh:
         fh.write(html)
@@ -146,9 +161,10 @@ def run_interactions(interim: Path, curated: Path, cfg: Mapping[str, Any],
 
 
 def run_metrics(raw: Path, interim: Path, curated: Path, labels_dir: Path,
-                params: Mapping[str, Any], out: Path) -> dict[str, Any]:
+                params: Config | Mapping[str, Any], out: Path) -> dict[str, Any]:
     """Quality figures against the truth, for the labels as they are and for the first
     0, 1, 3... labels per class (``metrics.seed_counts``)."""
+    cfg = params if isinstance(params, Config) else config_from_document(params, "params")
     actions = pd.read_parquet(Path(curated) / "actions.parquet")
     take_ids = sorted(actions["take_id"].unique())
     truth = load_truth(raw, take_ids)
@@ -159,16 +175,15 @@ def run_metrics(raw: Path, interim: Path, curated: Path, labels_dir: Path,
         return result
     feats, fps = load_features(interim)
     any_fps = float(np.median(list(fps.values())))
-    margin = float(params.get("metrics", {}).get("boundary_margin_s", 0.1))
+    margin = cfg.metrics.boundary_margin_s
     result = {"current_labels": evaluate(actions, truth, any_fps, margin)}
     labels = load_labels(labels_dir)
     frames = load_frames(interim, take_ids)
     by_count = {}
-    for k in params.get("metrics", {}).get("seed_counts", [0, 1, 3]):
+    for k in cfg.metrics.seed_counts:
         subset = first_per_label(labels, int(k))
-        segs = segment_all(feats, fps, subset, params.get("segment", {}))
-        acts = build_actions(feats, frames, segs, subset, params.get("cluster", {}),
-                             params.get("taxonomy", {}), fps)
+        segs = segment_all(feats, fps, subset, cfg.segment)
+        acts = build_actions(feats, frames, segs, subset, cfg.cluster, cfg.taxonomy, fps)
         by_count[f"seeds_{int(k)}_per_class"] = evaluate(acts, truth, any_fps, margin)
     result["by_seed_labels"] = by_count
     responses_path = Path(curated) / "responses.parquet"

@@ -21,13 +21,14 @@ from typing import Any, Literal, TypeAlias
 
 import yaml
 
+from pipeline.errors import RingsideError
 from pipeline.skeleton import UNIT_SCALE
 
 FighterId: TypeAlias = Literal["A", "B"]
 FIGHTERS: tuple[FighterId, FighterId] = ("A", "B")
 
 
-class TakeError(ValueError):
+class TakeError(RingsideError):
     """A take folder or take.yaml that is not valid; the message names the file and the field."""
 
 
@@ -48,6 +49,15 @@ class TakeSpec:
     skeleton: str = "auto"
     fps: float | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+
+    def root_of(self, fighter: str) -> int:
+        """Which ROOT hierarchy of its file is ``fighter``: the one named, else A the first and
+        B the second when both fighters share one file, else the first."""
+        spec = self.fighters[fighter]
+        if spec.root is not None:
+            return spec.root
+        shared = self.fighters["A"].file == self.fighters["B"].file
+        return FIGHTERS.index(fighter) if shared else 0  # type: ignore[arg-type]
 
 
 def _field_error(path: Path, name: str, expected: str, got: object) -> TakeError:

@@ -36,11 +36,13 @@ class BoutSpec:
 
 
 def write_bout(bout: Bout, out: Path, raw: Path, curated: Path, blend_frames: int,
-               html: bool = False) -> dict[str, Any]:
-    """All of a bout's files in ``out``; returns its summary."""
+               html: bool = False, *, skeletons: Mapping[str, Mapping[str, str]] | None = None
+               ) -> dict[str, Any]:
+    """All of a bout's files in ``out``; returns its summary (``skeletons``: the joint maps
+    of params.yaml, for source takes that name one)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    clips = export_bvh(bout, raw, curated, out, blend_frames)
+    clips = export_bvh(bout, raw, curated, out, blend_frames, skeletons=skeletons)
     table = bout.table()
     src = {f: iter(clips[f]) for f in clips}
     rows = [next(src[f]) for f in table["fighter"]]
@@ -82,7 +84,7 @@ def bout_specs(params: Mapping[str, Any]) -> list[BoutSpec]:
     for bout_id, f in listed.items():
         try:
             out.append(BoutSpec(str(bout_id), str(f["a"]), str(f["b"]),
-                                float(f.get("seconds", cfg.get("seconds", 30))), int(f["seed"])))
+                                float(f.get("seconds", cfg["seconds"])), int(f["seed"])))
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"params.yaml: bouts.list.{bout_id} needs a, b and seed "
                              f"({exc})") from None
@@ -93,13 +95,13 @@ def run_bouts(curated: Path, raw: Path, out: Path, params: Mapping[str, Any],
               progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Every bout of params.yaml into ``out/<bout_id>/``; a stale bout folder is removed."""
     cfg = params["planner"]
-    blend = int((params.get("graph") or {}).get("blend_frames", 6))
-    html = bool((params.get("bouts") or {}).get("html", True))
+    blend = int(params["graph"]["blend_frames"])
+    html = bool(params["bouts"]["html"])
     report = {}
     for spec in bout_specs(params):
         bout = play(spec, curated, cfg)
         report[spec.bout_id] = write_bout(bout, Path(out) / spec.bout_id, raw, curated, blend,
-                                          html)
+                                          html, skeletons=params.get("skeletons"))
         if progress:
             progress(spec.bout_id)
     return report
@@ -126,9 +128,9 @@ def run_experiments(curated: Path, params: Mapping[str, Any], jobs: int = 1,
     """``experiments.bouts`` seeded bouts per matchup (sides alternating) and the paper's
     four claims checked against them."""
     cfg = params["planner"]
-    ex = params.get("experiments") or {}
-    n, seconds, seed0 = int(ex.get("bouts", 20)), float(ex.get("seconds", 30)), int(ex.get("seed", 0))
-    matchups = {str(k): (str(v[0]), str(v[1])) for k, v in (ex.get("matchups") or {}).items()}
+    ex = params["experiments"]
+    n, seconds, seed0 = int(ex["bouts"]), float(ex["seconds"]), int(ex["seed"])
+    matchups = {str(k): (str(v[0]), str(v[1])) for k, v in ex["matchups"].items()}
     for a, b in matchups.values():
         style(cfg, a), style(cfg, b)  # unknown styles fail before any bout is played
     jobs_list, names = [], []

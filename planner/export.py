@@ -26,13 +26,14 @@ import pandas as pd
 from scipy.spatial.transform import Rotation
 
 from pipeline.bvh import Motion, write_bvh
-from pipeline.ingest import canonical_fighter, select_performer
+from pipeline.errors import RingsideError
+from pipeline.ingest import canonical_fighter, joint_map_of, select_performer
 from pipeline.skeleton import UNIT_SCALE
 from pipeline.take import load_take
 from planner.bout import Bout, Step
 
 
-class ExportError(ValueError):
+class ExportError(RingsideError):
     """Source captures the bout cannot be stitched from; the message names the file."""
 
 
@@ -63,19 +64,21 @@ def submotion(motion: Motion, joints: list[int]) -> Motion:
         source=motion.source)
 
 
-def load_source(raw: Path, take_id: str, fighter: str) -> SourceMotion:
+def load_source(raw: Path, take_id: str, fighter: str,
+                skeletons: Mapping[str, Mapping[str, str]] | None = None) -> SourceMotion:
+    """One fighter of a source take, read as ingest read it (same ROOT, same joint map)."""
     from pipeline.bvh import read_bvh
 
     take = load_take(Path(raw) / take_id)
     spec = take.fighters[fighter]
     full = read_bvh(spec.file)
-    shared = take.fighters["A"].file == take.fighters["B"].file
-    root = spec.root if spec.root is not None else ("AB".index(fighter) if shared else 0)
+    root = take.root_of(fighter)
     joints = select_performer(full, root, source=str(spec.file))
     motion = submotion(full, joints)
     world_full = full.positions()  # once: the canonical joints and the root come from it
-    canon = canonical_fighter(full, spec, root=root, units=take.units, joint_map=None,
-                              place=False, world=world_full)
+    canon = canonical_fighter(full, spec, root=root, units=take.units,
+                              joint_map=joint_map_of(take, skeletons), place=False,
+                              world=world_full)
     world = world_full[:, joints]
     scale = UNIT_SCALE[canon.units]
     chans = motion.channels[0]
@@ -242,8 +245,8 @@ def _blend(block: np.ndarray, prev_last: np.ndarray, rot_cols: np.ndarray, heigh
     block[:k, cols] += fade[:, None] * jump
 
 
-def export_bvh(bout: Bout, raw: Path, curated: Path, out_dir: Path,
-               blend_frames: int) -> dict[str, Any]:
+def export_bvh(bout: Bout, raw: Path, curated: Path, out_dir: Path, blend_frames: int, *,
+               skeletons: Mapping[str, Mapping[str, str]] | None = None) -> dict[str, Any]:
     """Write ``out_dir/A.bvh`` and ``B.bvh``; returns the source clip of every step."""
     actions = pd.read_parquet(Path(curated) / "actions.parquet")
     graph = pd.read_parquet(Path(curated) / "action_graph.parquet")
@@ -251,7 +254,8 @@ def export_bvh(bout: Bout, raw: Path, curated: Path, out_dir: Path,
     for fighter in ("A", "B"):
         steps = sorted((s for s in bout.steps if s.fighter == fighter), key=lambda s: s.start_t)
         clips = pick_clips(steps, actions, graph, fighter)
-        sources = {take: load_source(raw, take, fighter) for take in sorted({c[0] for c in clips})}
+        sources = {take: load_source(raw, take, fighter, skeletons)
+                   for take in sorted({c[0] for c in clips})}
         motion = stitch(steps, clips, sources, bout.seconds, blend_frames).motion
         write_bvh(motion, Path(out_dir) / f"{fighter}.bvh")
         report[fighter] = clips

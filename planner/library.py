@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from pipeline.errors import RingsideError
 from pipeline.schemas import (
     ACTION_GRAPH_SCHEMA,
     ACTIONS_SCHEMA,
@@ -27,7 +28,7 @@ from pipeline.schemas import (
 )
 
 
-class LibraryError(ValueError):
+class LibraryError(RingsideError):
     """Curated tables the planner cannot use; the message names the file and what is missing."""
 
 

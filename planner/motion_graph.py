@@ -25,11 +25,14 @@ from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 from sklearn.neighbors import NearestNeighbors
 
+from pipeline.config import GraphConfig, as_section
+from pipeline.errors import RingsideError
+
 GRAPH_JOINTS = ("head", "chest", "l_elbow", "l_wrist", "r_elbow", "r_wrist", "l_knee",
                 "l_ankle", "r_knee", "r_ankle")
 
 
-class GraphError(ValueError):
+class GraphError(RingsideError):
     """Inputs the motion graph cannot be built from; the message says what is missing."""
 
 
@@ -65,8 +68,10 @@ def pose_descriptors(features: pd.DataFrame, velocity_weight: float) -> np.ndarr
 
 
 def build_frame_graph(features: Mapping[str, pd.DataFrame], fighter: str,
-                      cfg: Mapping[str, Any]) -> FrameGraph:
-    """The frame graph of ``fighter`` over the takes in ``features`` (take -> table)."""
+                      cfg: GraphConfig | Mapping[str, Any]) -> FrameGraph:
+    """The frame graph of ``fighter`` over the takes in ``features`` (take -> table;
+    ``cfg``: params.yaml's ``graph``)."""
+    cfg = as_section(GraphConfig, cfg, "graph")
     parts, descs = [], []
     for take_id in sorted(features):
         f = features[take_id]
@@ -74,7 +79,7 @@ def build_frame_graph(features: Mapping[str, pd.DataFrame], fighter: str,
         if f.empty:
             continue
         parts.append(pd.DataFrame({"take_id": take_id, "frame": f["frame"].to_numpy()}))
-        descs.append(pose_descriptors(f, float(cfg.get("velocity_weight", 0.1))))
+        descs.append(pose_descriptors(f, cfg.velocity_weight))
     if not parts:
         raise GraphError(f"no frames of fighter {fighter!r} to build a motion graph from")
     frames = pd.concat(parts, ignore_index=True)
@@ -87,9 +92,9 @@ def build_frame_graph(features: Mapping[str, pd.DataFrame], fighter: str,
     src = [np.flatnonzero(same_take)]
     dst = [np.flatnonzero(same_take) + 1]
     cost = [np.ones(int(same_take.sum()))]
-    k = int(cfg.get("neighbours", 8))
-    threshold = float(cfg.get("threshold", 2.0)) * np.sqrt(x.shape[1])
-    min_gap = int(cfg.get("min_gap_frames", 15))
+    k = cfg.neighbours
+    threshold = cfg.threshold * np.sqrt(x.shape[1])
+    min_gap = cfg.min_gap_frames
     nn = NearestNeighbors(n_neighbors=min(k + 1, n)).fit(x)
     dist, idx = nn.kneighbors(x)
     rows = np.repeat(np.arange(n), idx.shape[1])

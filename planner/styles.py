@@ -14,8 +14,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from pipeline.errors import RingsideError
 
-class StyleError(ValueError):
+
+class StyleError(RingsideError):
     """A style or planner rule params.yaml does not define properly; the message names it."""
 
 

@@ -18,10 +18,16 @@ def test_compose_then_ingest(real_dir, tmp_path):
                                  "--b", str(real_dir / "dataset-1_punch_normal_001.bvh"),
                                  "--out", str(raw / "t1")])
     assert result.exit_code == 0, result.output
-    result = runner.invoke(app, ["ingest", "--raw", str(raw), "--out", str(interim),
-                                 "--params", str(tmp_path / "none.yaml")])
+    result = runner.invoke(app, ["ingest", "--raw", str(raw), "--out", str(interim)])
     assert result.exit_code == 0, result.output
     assert (interim / "frames" / "t1.parquet").exists()
+
+
+def test_a_params_file_that_does_not_exist_is_an_error_not_a_fallback(tmp_path):
+    result = runner.invoke(app, ["ingest", "--raw", str(tmp_path), "--out", str(tmp_path / "i"),
+                                 "--params", str(tmp_path / "none.yaml")])
+    assert result.exit_code == 1
+    assert "none.yaml: params file not found" in result.output
 
 
 def test_bad_input_is_one_line_and_exit_1(tmp_path):

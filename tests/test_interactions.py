@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
+from pipeline.config import load_config
 from pipeline.interactions import offense_defense, take_responses
 from pipeline.skeleton import CANONICAL_JOINTS
 
@@ -48,7 +52,10 @@ def _punch(reach: float) -> np.ndarray:
     return np.column_stack([np.zeros(120), np.full(120, 1.5), z])
 
 
-CFG = {"window": {"before_s": 0.1, "after_s": 0.15}, "contact_m": 0.125}
+# The project's numbers, with every proposal trusted (the confidence gate has its own test).
+ROOT = Path(__file__).resolve().parents[1]
+CFG = dataclasses.replace(load_config(ROOT / "params.yaml").interactions,
+                          min_defense_confidence=0.0)
 
 
 def test_landed_strike_without_answer_is_a_hit():
@@ -77,7 +84,7 @@ def test_offense_defense_table():
         "delay_s": [0.02, 0.04, 0.12, 0.08, None, None, 0.1, None],
         "outcome": ["avoided", "avoided", "hit", "avoided", "hit", "no_response", "avoided", "hit"],
     })
-    t = offense_defense(resp, {"timing_bin_s": 0.05, "timing_min_count": 2}).set_index(
+    t = offense_defense(resp, dataclasses.replace(CFG, timing_bin_s=0.05, timing_min_count=2)).set_index(
         ["attack_label", "defense_label"])
     assert t.loc[("jab", "parry"), "count"] == 3
     assert t.loc[("jab", "parry"), "share"] == 0.5 and t.loc[("jab", "none"), "share"] == 2 / 6
@@ -92,7 +99,7 @@ def test_unsure_defense_labels_are_left_for_review():
     acts = _actions(1.1).assign(confidence=1.0, label_source="propagated")
     unsure = acts["label"] == "slip_left"
     acts.loc[unsure, "confidence"] = 0.4
-    cfg = {**CFG, "min_defense_confidence": 0.6}
+    cfg = dataclasses.replace(CFG, min_defense_confidence=0.6)
     r = take_responses(acts, _frames(120, _punch(0.6)), cfg)
     assert pd.isna(r.iloc[0]["defense_label"]) and r.iloc[0]["outcome"] == "no_response"
     acts.loc[unsure, "label_source"] = "human"  # a person's label always counts

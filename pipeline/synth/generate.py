@@ -15,6 +15,7 @@ import numpy as np
 import pyarrow as pa
 
 from pipeline.bvh import write_bvh
+from pipeline.errors import RingsideError
 from pipeline.io import write_table
 from pipeline.schemas import SEED_LABELS_SCHEMA, TRUTH_RESPONSES_SCHEMA, TRUTH_SCHEMA
 from pipeline.synth import body as bodies
@@ -23,7 +24,7 @@ from pipeline.synth.rig import Performer, motion_from_channels
 from pipeline.take import write_take_yaml
 
 
-class SynthError(ValueError):
+class SynthError(RingsideError):
     """Synthetic-generator parameters that cannot work; the message names the field."""
 
 
