@@ -12,10 +12,12 @@ line is a frame even where the header's ``Frames:`` disagrees.
 from __future__ import annotations
 
 import io
+import itertools
 import math
 import os
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, TypeAlias
@@ -31,6 +33,10 @@ CHANNEL_NAMES: tuple[str, ...] = (
     "Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"
 )
 _CHANNEL_BY_LOWER = {c.lower(): c for c in CHANNEL_NAMES}
+
+
+MAX_ABS_VALUE = 1e7  # 10 km in mm, 27,000 turns in degrees: larger is a corrupted number
+MIN_FRAME_TIME, MAX_FRAME_TIME = 1e-4, 10.0  # 10,000 to 0.1 frames per second
 
 
 class BVHError(RingsideError):
@@ -295,6 +301,9 @@ def _parse_floats(tokens: _Tokens, count: int, what: str, line: int) -> np.ndarr
         raise tokens.error(f"{what} values must be numbers, found {' '.join(words)!r}", line) from None
     if not np.all(np.isfinite(values)):
         raise tokens.error(f"{what} values must be finite, found {' '.join(words)!r}", line)
+    if np.abs(values).max() > MAX_ABS_VALUE:
+        raise tokens.error(f"{what} values must be at most {MAX_ABS_VALUE:g} in magnitude (a "
+                           f"corrupted number?), found {' '.join(words)[:60]!r}", line)
     return values
 
 
@@ -306,6 +315,7 @@ def _parse_joint(tokens: _Tokens, kind: str, kind_line: int, parent: int, out: d
     tokens.expect("{")
     index = len(out["names"])
     out["names"].append(name)
+    out["lines"].append(kind_line)
     out["parents"].append(parent)
     out["channels"].append(())
     out["offsets"].append(None)
@@ -331,6 +341,10 @@ def _parse_joint(tokens: _Tokens, kind: str, kind_line: int, parent: int, out: d
                     raise tokens.error(
                         f"unknown channel {c!r} in joint {name!r}; expected one of "
                         + ", ".join(CHANNEL_NAMES), line)
+                if canon in chans:
+                    # A second rotation about one axis would silently replace a third axis.
+                    raise tokens.error(f"channel {canon} listed twice in joint {name!r}; "
+                                       f"expected each axis at most once", line)
                 chans.append(canon)
             out["channels"][index] = tuple(chans)
         elif tok == "JOINT":
@@ -368,6 +382,7 @@ def _header_value(path: str, line_no: int, line: str, key: str) -> str:
 
 
 def _decode(path: str, raw: bytes) -> str:
+    raw = raw.removeprefix(_BOM)  # Windows tools write one; it is not part of the text
     if not raw.strip():
         raise BVHError(f"{path}: the file is empty, expected a BVH starting with HIERARCHY")
     if b"\x00" in raw[:4096]:
@@ -377,6 +392,9 @@ def _decode(path: str, raw: bytes) -> str:
     except UnicodeDecodeError:
         # Joint names in some exporters are Latin-1; the numbers are ASCII either way.
         return raw.decode("latin-1")
+
+
+_BOM = b"\xef\xbb\xbf"
 
 
 class _ByteSource:
@@ -440,6 +458,11 @@ def _read_header(src: _ByteSource) -> tuple[bytes, int | None]:
 
 def _parse(src: _ByteSource, source: str) -> Motion:
     head, head_end = _read_header(src)
+    if head.count(b"\r") > head.count(b"\r\n"):
+        # CR-only line ends (classic Mac): read the whole file with LF ones, like any other.
+        whole = src.read(0, src.size).replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+        src = _ByteSource(data=whole)
+        head, head_end = _read_header(src)
     if head_end is None:
         text = _decode(source, head)
         lines = text.splitlines()
@@ -469,11 +492,18 @@ def _parse(src: _ByteSource, source: str) -> Motion:
     except ValueError:
         raise BVHError(f"{source}: line {motion_line + 2}: 'Frame Time:' needs a number of "
                        f"seconds, found {time_s[:40]!r}") from None
-    if not (math.isfinite(frame_time) and frame_time > 0):
+    if not (math.isfinite(frame_time) and MIN_FRAME_TIME <= frame_time <= MAX_FRAME_TIME):
         raise BVHError(f"{source}: line {motion_line + 2}: 'Frame Time:' must be a positive "
-                       f"number of seconds, found {time_s!r}")
+                       f"number of seconds per frame between {MIN_FRAME_TIME:g} and {MAX_FRAME_TIME:g} (10,000 to 0.1 "
+                       f"fps), found {time_s[:40]!r}")
     n_channels = sum(len(c) for c in hierarchy["channels"])
     warn_list: list[str] = []
+    first_line: dict[str, int] = {}
+    for name, line in zip(hierarchy["names"], hierarchy["lines"], strict=True):
+        if name in first_line:
+            warn_list.append(f"{source}: line {line}: joint {name!r} is named twice (first on "
+                             f"line {first_line[name]}); a joint map by name takes the first")
+        first_line.setdefault(name, line)
     frames = _parse_motion_block(source, src, len(head), n_channels, motion_line + 3, warn_list)
     if frames.shape[0] != declared:
         warn_list.append(
@@ -517,7 +547,8 @@ def _parse_hierarchy(source: str, lines: list[str], n_lines: int,
     if first[0] != "HIERARCHY":
         raise BVHError(f"{source}: line {first[1]}: expected HIERARCHY, found {first[0][:40]!r}")
     tokens.next("HIERARCHY")
-    out: dict = {"names": [], "parents": [], "channels": [], "offsets": [], "end_sites": {}}
+    out: dict = {"names": [], "parents": [], "channels": [], "offsets": [], "end_sites": {},
+                 "lines": []}
     while tokens.peek() is not None:
         tok, line = tokens.next("ROOT")
         if tok != "ROOT":
@@ -546,14 +577,20 @@ def _parse_motion_block(source: str, src: _ByteSource, start: int, n_channels: i
         end, _ = _last_line(src, start, last_start)
         if end == start:
             return np.zeros((0, n_channels))
+    elif src.read(src.size - 1, 1) not in (b"\n", b"\r"):
+        line_no = first_line + _count_newlines(src, start, last_start)
+        warn_list.append(f"{source}: line {line_no}: the file ends without a line end, so its "
+                         f"last number may be cut short (an interrupted export?); the line is kept")
     if n_channels == 0:
         raise BVHError(f"{source}: line {first_line}: motion values found but the hierarchy "
                        f"declares no channels")
-    frames = _read_uniform_lines(src, start, end, n_channels)
+    frames = _read_motion_lines(src, start, end, n_channels)
     if frames is None:
         body = src.read(start, end - start)
+        if b"\r" in body:
+            body = body.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
         try:
-            # The general path: numpy's C loadtxt, for files whose lines differ in spacing.
+            # The general path: numpy's C loadtxt, for values pyarrow does not read.
             frames = np.loadtxt(io.BytesIO(body), dtype=np.float64, comments=None, ndmin=2)
         except ValueError:
             _raise_motion_error(source, body, n_channels, first_line)
@@ -566,6 +603,13 @@ def _parse_motion_block(source: str, src: _ByteSource, start: int, n_channels: i
         line_no = _line_of_row(src.read(start, end - start), row, first_line)
         raise BVHError(f"{source}: line {line_no}: motion values must be finite numbers, "
                        f"found NaN or infinity")
+    big = (np.abs(frames) > MAX_ABS_VALUE).any(axis=1)
+    if big.any():
+        row = int(np.flatnonzero(big)[0])
+        line_no = _line_of_row(src.read(start, end - start), row, first_line)
+        raise BVHError(f"{source}: line {line_no}: motion values must be at most "
+                       f"{MAX_ABS_VALUE:g} in magnitude (a corrupted number?), found "
+                       f"{np.abs(frames[row]).max():g}")
     return frames
 
 
@@ -603,63 +647,147 @@ def _last_line(src: _ByteSource, start: int, limit: int | None = None) -> tuple[
         window *= 4
 
 
-def _read_uniform_lines(src: _ByteSource, start: int, end: int,
-                        n_channels: int) -> np.ndarray | None:
-    """Fast path for the usual file, whose motion lines all share the first line's spacing.
+def _read_motion_lines(src: _ByteSource, start: int, end: int,
+                       n_channels: int) -> np.ndarray | None:
+    """Fast path for the motion lines, whatever their spacing (runs of spaces or tabs of any
+    width, trailing whitespace or none, line by line).
 
-    pyarrow's multithreaded CSV reader parses them about twice as fast as numpy's loadtxt;
-    runs of separators appear as empty fields, typed ``null`` so that a value in one of them
-    (a line spaced differently) fails the read. Returns None when the fast path does not
-    apply, and the caller falls back to the general reader.
+    pyarrow's multithreaded CSV reader parses a slice of lines spaced like the first one as it
+    is; a slice spaced otherwise is first rewritten with one space between values
+    (:func:`_single_spaced`, vectorised, the next slice's in a second thread while pyarrow
+    reads this one) and read again, and so is every slice after it (a file spaced irregularly
+    once mostly is throughout). Returns None when a line holds a value pyarrow cannot read or
+    a count other than ``n_channels``; the caller's general reader then finds the line and
+    says what is wrong with it.
     """
     first = src.read(start, min(1 << 16, end - start)).split(b"\n", 1)[0].rstrip(b"\r")
-    delimiter = b"\t" if b"\t" in first and b" " not in first.strip() else b" "
-    fields = first.split(delimiter)
-    values = [k for k, f in enumerate(fields) if f.strip()]
-    if len(values) != n_channels or any(fields[k] != fields[k].strip() for k in values):
-        return None
-    names = [f"f{k}" for k in range(len(fields))]
-    types = {n: (pa.float64() if f.strip() else pa.null()) for n, f in zip(names, fields,
-                                                                             strict=True)}
-    options = (
-        pcsv.ReadOptions(column_names=names, use_threads=True, block_size=1 << 20),
-        pcsv.ParseOptions(delimiter=delimiter.decode(), quote_char=False, double_quote=False,
-                          escape_char=False, ignore_empty_lines=True),
-        pcsv.ConvertOptions(column_types=types, null_values=[""], strings_can_be_null=False,
-                            quoted_strings_can_be_null=False),
-    )
-    # Slices of a few MB bound the parser's working memory; rows land in one preallocated array.
-    frames = np.empty((0, n_channels))
-    rows = 0
+    layout = _Layout.of_line(first, n_channels)
+    single = _Layout.single_spaced(n_channels)
+    out = _FrameRows(n_channels, end - start)
+    slices = itertools.chain(_line_slices(src, start, end), [b""])
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        ahead: Future[bytes] | None = None
+        for chunk, following in itertools.pairwise(slices):
+            if chunk is None:
+                return None  # a line longer than a slice: leave it to the general reader
+            if layout is not None:
+                table = layout.read(chunk)
+                if table is not None:
+                    out.add(table, len(chunk))
+                    continue
+                layout = None
+            spaced = ahead.result() if ahead is not None else _single_spaced(chunk)
+            ahead = pool.submit(_single_spaced, following) if following else None
+            table = single.read(spaced)
+            if table is None:
+                return None
+            out.add(table, len(chunk))
+    return out.frames()
+
+
+def _line_slices(src: _ByteSource, start: int, end: int) -> Iterator[bytes | None]:
+    """The bytes [start, end) in slices of a few MB that end at a line end (None for a line
+    longer than a slice): slices bound the parser's working memory."""
     pos = start
     while pos < end:
         chunk = src.read(pos, min(_SLICE_BYTES, end - pos))
         if pos + len(chunk) < end:
             nl = chunk.rfind(b"\n")
             if nl < 0:
-                return None  # a line longer than a slice: leave it to the general reader
+                yield None
+                return
             chunk = chunk[:nl + 1]
+        pos += len(chunk)
+        yield chunk
+
+
+class _FrameRows:
+    """Rows of parsed slices gathered in one preallocated (F, C) array."""
+
+    def __init__(self, n_channels: int, total_bytes: int) -> None:
+        self.array = np.empty((0, n_channels))
+        self.rows = 0
+        self.total_bytes = total_bytes
+        self.seen_bytes = 0
+
+    def add(self, table: pa.Table, n_bytes: int) -> None:
+        n = table.num_rows
+        self.seen_bytes += n_bytes
+        if self.rows + n > self.array.shape[0]:
+            # Estimate the total from the bytes per line seen so far (+5%), grow if short.
+            estimate = int((self.rows + n) * self.total_bytes / self.seen_bytes * 1.05) + 16
+            grown = np.empty((max(estimate, self.rows + n), self.array.shape[1]))
+            grown[:self.rows] = self.array[:self.rows]
+            self.array = grown
+        for col, column in enumerate(table.columns):
+            self.array[self.rows:self.rows + n, col] = column.to_numpy()
+        self.rows += n
+
+    def frames(self) -> np.ndarray:
+        return self.array[:self.rows]
+
+
+class _Layout:
+    """How the values of a motion line sit between single-byte separators, as pyarrow reads
+    them: runs of separators appear as empty fields, typed ``null`` so that a value in one of
+    them (a line spaced differently) fails the read."""
+
+    def __init__(self, delimiter: bytes, fields: list[bool]) -> None:
+        names = [f"f{k}" for k in range(len(fields))]
+        self.options = (
+            pcsv.ReadOptions(column_names=names, use_threads=True, block_size=1 << 20),
+            pcsv.ParseOptions(delimiter=delimiter.decode(), quote_char=False,
+                              double_quote=False, escape_char=False, ignore_empty_lines=True),
+            pcsv.ConvertOptions(column_types={n: (pa.float64() if v else pa.null())
+                                              for n, v in zip(names, fields, strict=True)},
+                                include_columns=[n for n, v in zip(names, fields, strict=True) if v],
+                                null_values=[""], strings_can_be_null=False,
+                                quoted_strings_can_be_null=False),
+        )
+
+    @classmethod
+    def of_line(cls, line: bytes, n_channels: int) -> _Layout | None:
+        """The layout of ``line`` (None when it does not hold ``n_channels`` clean values)."""
+        delimiter = b"\t" if b"\t" in line and b" " not in line.strip() else b" "
+        fields = line.split(delimiter)
+        values = [bool(f.strip()) for f in fields]
+        if sum(values) != n_channels or any(f != f.strip() for f in fields if f.strip()):
+            return None
+        return cls(delimiter, values)
+
+    @classmethod
+    def single_spaced(cls, n_channels: int) -> _Layout:
+        return cls(b" ", [True] * n_channels)
+
+    def read(self, chunk: bytes) -> pa.Table | None:
         try:
-            table = pcsv.read_csv(pa.py_buffer(chunk), *options)
+            table = pcsv.read_csv(pa.py_buffer(chunk), *self.options)
         except (pa.ArrowInvalid, pa.ArrowTypeError, ValueError):
             return None
-        n = table.num_rows
-        if rows + n > frames.shape[0]:
-            # Estimate the total from the bytes per line seen so far (+5%), grow if short.
-            seen = pos + len(chunk) - start
-            estimate = int((rows + n) * (end - start) / seen * 1.05) + 16
-            grown = np.empty((max(estimate, rows + n), n_channels))
-            grown[:rows] = frames[:rows]
-            frames = grown
-        for out_col, k in enumerate(values):
-            column = table.column(k)
-            if column.null_count:
-                return None
-            frames[rows:rows + n, out_col] = column.to_numpy()
-        rows += n
-        pos += len(chunk)
-        del table, chunk
-    return frames[:rows]
+        return None if any(c.null_count for c in table.columns) else table
+
+
+# Tabs, vertical tabs and form feeds separate values as spaces do.
+_SEPARATORS_TO_SPACE = bytes.maketrans(b"\t\x0b\x0c", b"   ")
+
+
+def _single_spaced(chunk: bytes) -> bytes:
+    """Motion lines with one space between values, none before the first or after the last
+    (CR and CRLF line ends become LF). Every byte at or below the space separates values;
+    a number never holds one."""
+    if b"\r" in chunk:
+        chunk = chunk.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+    b = np.frombuffer(chunk.translate(_SEPARATORS_TO_SPACE), np.uint8)
+    value = b > 32
+    keep = value | (b == 10)
+    keep[:-1] |= value[1:]  # of each run of separators, the one just before a value stays
+    out = b[keep]
+    # ... unless no value precedes it on its line: the run was leading whitespace.
+    leading = out == 32
+    leading[1:] &= out[:-1] == 10
+    if leading.any():
+        out = out[~leading]
+    return out.tobytes()
 
 
 def _line_of_row(body: bytes, row: int, first_line: int) -> int:

@@ -178,8 +178,9 @@ def label(
     raw: Annotated[Path, typer.Option(help="take folders, to check the take id")] = Path("data/raw"),
 ) -> None:
     """Label one time range from the command line (what the annotation app saves)."""
+    from pipeline.ingest import take_seconds
     from pipeline.label_store import Edit, LabelStore
-    from pipeline.take import discover_takes
+    from pipeline.take import discover_takes, load_take
 
     known = {p.name for p in discover_takes(raw)}
     if take not in known:
@@ -187,7 +188,8 @@ def label(
                          f"({', '.join(sorted(known)) or 'none'})")
     store = LabelStore(labels_dir / "labels.sqlite")
     result = store.save([Edit(take, fighter, start, end, "label", value)], annotator=annotator,
-                        base_revision=store.revision(take))
+                        base_revision=store.revision(take),
+                        take_seconds=take_seconds(load_take(raw / take)))
     console.print(f"label: saved, take {take} at revision {result.revision}")
 
 

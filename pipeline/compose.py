@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.bvh import read_bvh
+from pipeline.geometry import wrap_180
 from pipeline.ingest import canonical_fighter, yaw_matrix
 from pipeline.io import atomic_writer
 from pipeline.skeleton import CANONICAL_JOINTS
@@ -19,7 +20,7 @@ def placement(pelvis_xz: np.ndarray, facing_deg: float, target_xz: tuple[float, 
               target_facing_deg: float) -> tuple[list[float], float]:
     """Yaw and translation that move a pelvis at ``pelvis_xz`` facing ``facing_deg`` onto
     ``target_xz`` facing ``target_facing_deg``."""
-    yaw = (target_facing_deg - facing_deg + 180.0) % 360.0 - 180.0
+    yaw = wrap_180(target_facing_deg - facing_deg)
     rotated = yaw_matrix(yaw) @ np.array([pelvis_xz[0], 0.0, pelvis_xz[1]])
     return [float(target_xz[0] - rotated[0]), 0.0, float(target_xz[1] - rotated[2])], float(yaw)
 

@@ -12,15 +12,11 @@ import numpy as np
 import pandas as pd
 
 from pipeline.features import position_columns
+from pipeline.geometry import to_heading_frame
 from pipeline.skeleton import CANONICAL_JOINTS
+from pipeline.timebase import fps_from_times
 
 EFFECTORS = {"l_hand": "l_wrist", "r_hand": "r_wrist", "l_foot": "l_ankle", "r_foot": "r_ankle"}
-
-
-def _rotate(dx: np.ndarray, dz: np.ndarray, heading: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """World (dx, dz) into the frame facing ``heading`` (radians): (lateral, forward)."""
-    c, s = np.cos(heading), np.sin(heading)
-    return c * dx - s * dz, s * dx + c * dz
 
 
 def segment_geometry(features: pd.DataFrame, frames: pd.DataFrame,
@@ -35,7 +31,7 @@ def segment_geometry(features: pd.DataFrame, frames: pd.DataFrame,
     reach = {limb: features[f"extension_{j}"].to_numpy(np.float64) for limb, j in EFFECTORS.items()}
     a = segments["start_frame"].to_numpy()
     b = np.maximum(segments["end_frame"].to_numpy() - 1, a)
-    lat, fwd = _rotate(px[b] - px[a], pz[b] - pz[a], heading[a])
+    lat, fwd = to_heading_frame(px[b] - px[a], pz[b] - pz[a], heading[a])
     limbs, impacts = [], []
     for s, e in zip(a, b + 1, strict=True):
         gains = {limb: r[s:e].max() - r[s] for limb, r in reach.items()}
@@ -76,7 +72,7 @@ def descriptors(features: pd.DataFrame, segments: pd.DataFrame, samples: int = 8
     heading = np.radians(features["heading_deg"].to_numpy(np.float64))
     vlat = features["root_v_lateral"].to_numpy(np.float64)
     vfwd = features["root_v_forward"].to_numpy(np.float64)
-    fps = 1.0 / float(np.median(np.diff(features["t"].to_numpy()))) if n > 1 else 60.0
+    fps = fps_from_times(features["t"].to_numpy(), what="segment descriptors")
     trajs = {b: pos[:, [CANONICAL_JOINTS.index(j) for j in js]].reshape(n, -1)
              for b, js in _BLOCK_JOINTS.items()}
     out = []

@@ -13,7 +13,10 @@ import pandas as pd
 import pyarrow as pa
 from scipy.ndimage import uniform_filter1d
 
+from pipeline.errors import RingsideError
+from pipeline.geometry import to_heading_frame, wrap_pi
 from pipeline.skeleton import CANONICAL_JOINTS
+from pipeline.timebase import fps_from_times
 
 END_EFFECTORS = ("l_wrist", "r_wrist", "l_ankle", "r_ankle")
 HEAD_TARGETS = ("head", "neck")
@@ -39,11 +42,8 @@ def body_frame(pos: np.ndarray, heading: np.ndarray) -> np.ndarray:
     """Joint positions in the facing frame: relative to the pelvis (x, z), rotated by -heading."""
     pelvis = pos[:, CANONICAL_JOINTS.index("pelvis")]
     rel = pos - np.stack([pelvis[:, 0], np.zeros(len(pos)), pelvis[:, 2]], axis=1)[:, None]
-    c, s = np.cos(heading)[:, None], np.sin(heading)[:, None]
     out = rel.copy()
-    # World = R_y(heading) @ local, so local = R_y(-heading) @ world.
-    out[..., 0] = c * rel[..., 0] - s * rel[..., 2]
-    out[..., 2] = s * rel[..., 0] + c * rel[..., 2]
+    out[..., 0], out[..., 2] = to_heading_frame(rel[..., 0], rel[..., 2], heading[:, None])
     return out
 
 
@@ -57,7 +57,6 @@ def fighter_features(me: pd.DataFrame, opp: pd.DataFrame, fps: float) -> pd.Data
     vel = np.gradient(local, 1.0 / fps, axis=0)
     pelvis = pos[:, CANONICAL_JOINTS.index("pelvis")]
     root_vel = np.gradient(pelvis[:, [0, 2]], 1.0 / fps, axis=0)
-    c, s = np.cos(heading), np.sin(heading)
     cols: dict[str, np.ndarray] = {}
     for j, name in enumerate(CANONICAL_JOINTS):
         for a, axis in enumerate("xyz"):
@@ -65,8 +64,8 @@ def fighter_features(me: pd.DataFrame, opp: pd.DataFrame, fps: float) -> pd.Data
     for j, name in enumerate(CANONICAL_JOINTS):
         for a, axis in enumerate("xyz"):
             cols[f"v_{name}_{axis}"] = vel[:, j, a]
-    cols["root_v_lateral"] = c * root_vel[:, 0] - s * root_vel[:, 1]
-    cols["root_v_forward"] = s * root_vel[:, 0] + c * root_vel[:, 1]
+    cols["root_v_lateral"], cols["root_v_forward"] = to_heading_frame(
+        root_vel[:, 0], root_vel[:, 1], heading)
     cols["yaw_rate"] = np.degrees(np.gradient(heading, 1.0 / fps))
     world_speed = np.linalg.norm(np.gradient(pos, 1.0 / fps, axis=0), axis=2)
     for name in END_EFFECTORS:
@@ -79,7 +78,7 @@ def fighter_features(me: pd.DataFrame, opp: pd.DataFrame, fps: float) -> pd.Data
     to_opp = opp_pos[:, CANONICAL_JOINTS.index("pelvis")] - pelvis
     cols["opp_distance"] = np.hypot(to_opp[:, 0], to_opp[:, 2])
     bearing = np.arctan2(to_opp[:, 0], to_opp[:, 2])
-    cols["opp_facing_deg"] = np.degrees((bearing - heading + np.pi) % (2 * np.pi) - np.pi)
+    cols["opp_facing_deg"] = np.degrees(wrap_pi(bearing - heading))
     hands = pos[:, [CANONICAL_JOINTS.index(h) for h in ("l_wrist", "r_wrist")]]
     feet = pos[:, [CANONICAL_JOINTS.index(f) for f in ("l_ankle", "r_ankle")]]
     head = opp_pos[:, [CANONICAL_JOINTS.index(h) for h in HEAD_TARGETS]]
@@ -99,11 +98,11 @@ def take_features(frames: pd.DataFrame) -> pa.Table:
     """Features of both fighters of one take's frames table."""
     parts = []
     by_fighter = {f: g.sort_values("frame") for f, g in frames.groupby("fighter")}
+    take_id = str(frames["take_id"].iloc[0]) if len(frames) else "?"
     if sorted(by_fighter) != ["A", "B"]:
-        raise ValueError(f"take {frames['take_id'].iloc[0]!r}: expected fighters A and B, found "
-                         f"{', '.join(sorted(by_fighter))}")
-    t = by_fighter["A"]["t"].to_numpy()
-    fps = 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else 60.0
+        raise RingsideError(f"take {take_id!r}: expected fighters A and B, found "
+                            f"{', '.join(sorted(by_fighter)) or 'no frames'}")
+    fps = fps_from_times(by_fighter["A"]["t"].to_numpy(), what=f"take {take_id!r} fighter A")
     for f, o in (("A", "B"), ("B", "A")):
         parts.append(fighter_features(by_fighter[f], by_fighter[o], fps))
     table = pa.Table.from_pandas(pd.concat(parts, ignore_index=True), preserve_index=False)

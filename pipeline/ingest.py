@@ -33,6 +33,7 @@ from pipeline.skeleton import (
 from pipeline.take import FIGHTERS, FighterSpec, TakeError, TakeSpec, discover_takes, load_take
 
 FLOOR_JOINTS = ("l_ankle", "l_toe", "r_ankle", "r_toe")
+MIN_FRAMES = 2  # velocities (features) need two frames
 
 
 @dataclass
@@ -70,6 +71,8 @@ def canonical_fighter(motion: Motion, spec: FighterSpec, *, root: int, units: st
     """Canonical positions of one performer of ``motion``, in metres, floor at y = 0
     (``world``: ``motion.positions()`` if the caller already has them)."""
     source = str(spec.file)
+    if motion.n_frames == 0:
+        raise TakeError(f"{source}: no motion frames; a fighter needs at least {MIN_FRAMES}")
     joints = select_performer(motion, root, source=source)
     names = [motion.joint_names[j] for j in joints]
     index = resolve_joint_map(names, joint_map, source=source)
@@ -140,6 +143,17 @@ def load_fighters(take: TakeSpec, skeletons: Mapping[str, Mapping[str, str]] | N
     return out
 
 
+def take_seconds(take: TakeSpec) -> float:
+    """How long the take lasts once ingested (its shorter fighter), from its BVH files."""
+    motions: dict[Path, Motion] = {}
+    for spec in take.fighters.values():
+        if spec.file not in motions:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", BVHWarning)
+                motions[spec.file] = read_bvh(spec.file)
+    return min(m.n_frames * m.frame_time for m in motions.values())
+
+
 def take_table(take: TakeSpec, fighters: dict[str, FighterFrames]) -> tuple[pa.Table, list[str]]:
     """The frames table of one take: both fighters on one clock at the take's rate."""
     notes: list[str] = []
@@ -148,6 +162,11 @@ def take_table(take: TakeSpec, fighters: dict[str, FighterFrames]) -> tuple[pa.T
     durations = {fid: ff.positions.shape[0] * ff.frame_time for fid, ff in fighters.items()}
     duration = min(durations.values())
     n = int(math.floor(duration / frame_time + 1e-9))
+    if n < MIN_FRAMES:
+        short = min(durations, key=lambda f: durations[f])
+        raise TakeError(f"{take.folder / 'take.yaml'}: fighter {short} "
+                        f"({take.fighters[short].file.name}) has {fighters[short].positions.shape[0]}"
+                        f" frame(s), {n} at the take's rate; a take needs at least {MIN_FRAMES}")
     if abs(durations["A"] - durations["B"]) > max(a.frame_time, b.frame_time):
         notes.append(f"{take.take_id}: fighters last {durations['A']:.2f} s and "
                      f"{durations['B']:.2f} s; both are cut to {n * frame_time:.2f} s")
@@ -197,7 +216,11 @@ def ingest_one(folder: Path, frames_dir: Path,
     """Ingest one take folder into ``frames_dir/<take>.parquet``; returns (rows, warnings)."""
     take = load_take(folder)
     fighters = load_fighters(take, skeletons)
-    table, notes = take_table(take, fighters)
+    try:
+        table, notes = take_table(take, fighters)
+    except MemoryError:
+        raise TakeError(f"{folder / 'take.yaml'}: not enough memory to resample this take "
+                        f"at {take.fps or 1 / fighters['A'].frame_time:g} fps; lower 'fps'") from None
     write_table(table, Path(frames_dir) / f"{take.take_id}.parquet")
     return table.num_rows, [w for ff in fighters.values() for w in ff.warnings] + notes
 

@@ -39,6 +39,7 @@ from pipeline.schemas import (
     SEGMENTS_SCHEMA,
     table_from_frame,
 )
+from pipeline.timebase import fps_from_times
 
 Progress = Callable[[str], None] | None
 
@@ -52,10 +53,6 @@ def _take_files(folder: Path, what: str, before: str) -> list[Path]:
     if not files:
         raise StageError(f"{folder}: no {what} found; run '{before}' first")
     return files
-
-
-def _fps(t: np.ndarray) -> float:
-    return 1.0 / float(np.median(np.diff(t))) if len(t) > 1 else 60.0
 
 
 def _features_of(path: Path, out_dir: Path) -> str:
@@ -83,7 +80,8 @@ def load_features(interim: Path) -> tuple[dict[str, pd.DataFrame], dict[str, flo
         df = table.to_pandas()
         feats[path.stem] = df
         meta = table.schema.metadata or {}
-        fps[path.stem] = float(meta.get(b"fps", _fps(df[df["fighter"] == "A"]["t"].to_numpy())))
+        fps[path.stem] = (float(meta[b"fps"]) if b"fps" in meta else fps_from_times(
+            df[df["fighter"] == "A"]["t"].to_numpy(), what=str(path)))
     return feats, fps
 
 

@@ -26,6 +26,7 @@ from pipeline.skeleton import UNIT_SCALE
 
 FighterId: TypeAlias = Literal["A", "B"]
 FIGHTERS: tuple[FighterId, FighterId] = ("A", "B")
+MAX_FPS = 1000.0  # beyond any capture system; higher rates only resample to no use
 
 
 class TakeError(RingsideError):
@@ -130,8 +131,8 @@ def load_take(folder: Path) -> TakeSpec:
     fps = doc.get("fps")
     if fps is not None:
         fps = _number(path, "fps", fps)
-        if fps <= 0:
-            raise _field_error(path, "fps", "a positive frame rate", fps)
+        if not 0 < fps <= MAX_FPS:
+            raise _field_error(path, "fps", f"a frame rate above 0 and at most {MAX_FPS:g}", fps)
     extra = {k: doc[k] for k in ("source", "synthetic") if k in doc}
     return TakeSpec(folder.name, folder, fighters, str(units), skeleton, fps, extra)
 

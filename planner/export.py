@@ -27,6 +27,7 @@ from scipy.spatial.transform import Rotation
 
 from pipeline.bvh import Motion, write_bvh
 from pipeline.errors import RingsideError
+from pipeline.geometry import to_heading_frame, wrap_180, wrap_pi
 from pipeline.ingest import canonical_fighter, joint_map_of, select_performer
 from pipeline.skeleton import UNIT_SCALE
 from pipeline.take import load_take
@@ -117,12 +118,10 @@ def pick_clips(steps: list[Step], actions: pd.DataFrame, graph: pd.DataFrame,
         frac = min(length / max(s.planned_end_t - s.start_t, 1e-6), 1.0)  # of it played
         cost = 0.5 * np.abs(cands["duration_s"].to_numpy() * frac - length)
         if nxt is not None:
-            c, sn = math.cos(s.yaw), math.sin(s.yaw)
-            wx, wz = nxt.x - s.x, nxt.z - s.z
-            lat, fwd = c * wx - sn * wz, sn * wx + c * wz  # into the start-facing frame
+            lat, fwd = to_heading_frame(nxt.x - s.x, nxt.z - s.z, s.yaw)
             cost = cost + np.hypot(cands["dx"].to_numpy() * frac - lat,
                                    cands["dz"].to_numpy() * frac - fwd)
-            turn = (nxt.yaw - s.yaw + math.pi) % (2 * math.pi) - math.pi
+            turn = wrap_pi(nxt.yaw - s.yaw)
             cost = cost + 0.3 * np.abs(np.radians(cands["dyaw"].to_numpy()) * frac - turn)
         best = int(np.argmin(cost))
         if out and (out[-1][0], out[-1][1], s.label) in g.index:
@@ -192,7 +191,7 @@ def _sample(motion: Motion, t: np.ndarray) -> np.ndarray:
     a, b = motion.frames[lo], motion.frames[hi]
     rot = np.array([c.endswith("rotation") for chans in motion.channels for c in chans])
     d = b - a
-    d[:, rot] = (d[:, rot] + 180.0) % 360.0 - 180.0  # the short way round
+    d[:, rot] = wrap_180(d[:, rot])  # the short way round
     return a + w * d
 
 
@@ -219,7 +218,7 @@ def _place(block: np.ndarray, src: SourceMotion, t_src: np.ndarray, s: Step, nxt
         ramp = np.clip((t_out[sel] - s.start_t) / span, 0.0, 1.0)
         ahead = [2 * v[-1] - v[-2] if len(v) > 1 else v[-1] for v in (gx, gz, yaw_nat)]
         corr = np.array([nxt.x - ahead[0], nxt.z - ahead[1],
-                         (nxt.yaw - ahead[2] + math.pi) % (2 * math.pi) - math.pi])
+                         wrap_pi(nxt.yaw - ahead[2])])
     gx, gz = gx + ramp * corr[0], gz + ramp * corr[1]
     extra = turn + ramp * corr[2]
     out = block.copy()
@@ -239,7 +238,7 @@ def _blend(block: np.ndarray, prev_last: np.ndarray, rot_cols: np.ndarray, heigh
     k = min(n, len(block))
     cols = np.r_[rot_cols, height_col]
     jump = prev_last[cols] - block[0, cols]
-    jump[:-1] = (jump[:-1] + 180.0) % 360.0 - 180.0
+    jump[:-1] = wrap_180(jump[:-1])
     w = np.arange(1, k + 1) / (k + 1)
     fade = 1.0 - (3 * w**2 - 2 * w**3)  # smoothstep down from ~1 to ~0
     block[:k, cols] += fade[:, None] * jump

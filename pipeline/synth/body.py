@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.geometry import wrap_pi
 from pipeline.synth import ik
 from pipeline.synth.director import Director, Segment, min_jerk
 from pipeline.synth.repertoire import HandMove
@@ -304,15 +305,11 @@ def feet(segs: list[Segment], body: Body, fps: float, cfg: dict,
             m = float(min_jerk(tau))
             pos[k][i] = p0 + m * (p1 - p0)
             pos[k][i, 1] = ankle_y + lift * 4 * tau * (1 - tau)
-            fyaw[k][i] = y0 + m * _wrap(y1 - y0)
+            fyaw[k][i] = y0 + m * wrap_pi(y1 - y0)
             if tau >= 1.0:
                 planted[k], planted_yaw[k] = p1.copy(), y1
                 swing[k] = None
     return {k: (pos[k], fyaw[k]) for k in "lr"}
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 def _kick_position(seg: Segment, i: int, a: int, b: int, start: np.ndarray, end: np.ndarray,
