@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -16,6 +17,7 @@ import pandas as pd
 from pipeline.clustering import ActionClusterer, propagate_labels
 from pipeline.config import ClusterConfig, SegmentConfig, Taxon, as_section, as_taxonomy
 from pipeline.descriptors import descriptors, segment_geometry
+from pipeline.label_store import MAX_TIME_S, LabelStoreWarning
 from pipeline.segmentation import (
     BoundaryDetector,
     HumanEdit,
@@ -29,6 +31,14 @@ from pipeline.segmentation import (
 def human_edits(labels: pd.DataFrame, take_id: str, fighter: str, fps: float) -> HumanEdit:
     """Boundaries and whole intervals implied by annotators' labelled time ranges."""
     mine = labels[(labels["take_id"] == take_id) & (labels["fighter"] == fighter)]
+    usable = np.isfinite(mine["start_t"]) & np.isfinite(mine["end_t"]) & (mine["start_t"] >= 0) \
+        & (mine["end_t"] > mine["start_t"]) & (mine["end_t"] <= MAX_TIME_S)
+    for r in mine[~usable].itertuples():
+        # A range no store accepts today (an older labels.parquet): reported, never fatal.
+        warnings.warn(f"labels of take {take_id} fighter {fighter}: range [{r.start_t}, "
+                      f"{r.end_t}) {r.label!r} by {r.annotator} cannot be used; skipped",
+                      LabelStoreWarning, stacklevel=2)
+    mine = mine[usable]
     spans = [(int(round(a * fps)), int(round(b * fps)))
              for a, b in zip(mine["start_t"], mine["end_t"], strict=True)]
     return HumanEdit(tuple(sorted({x for s in spans for x in s})), tuple(spans))

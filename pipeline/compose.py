@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import shutil
 from collections.abc import Mapping
 from pathlib import Path
@@ -12,7 +13,7 @@ from pipeline.bvh import read_bvh
 from pipeline.geometry import wrap_180
 from pipeline.ingest import canonical_fighter, yaw_matrix
 from pipeline.io import atomic_writer
-from pipeline.skeleton import CANONICAL_JOINTS
+from pipeline.skeleton import CANONICAL_JOINTS, UNIT_SCALE
 from pipeline.take import FighterSpec, TakeError, write_take_yaml
 
 
@@ -29,8 +30,10 @@ def compose(a: Path, b: Path, out: Path, *, distance: float = 2.0, units: str = 
             joint_map: Mapping[str, str] | None = None) -> Path:
     """Write ``out/`` with A.bvh, B.bvh and a take.yaml placing the pelvises ``distance`` m
     apart at the first frame, A at the origin facing +z and B facing A."""
-    if not distance > 0:
-        raise TakeError(f"--distance must be a positive number of metres, got {distance}")
+    if not (math.isfinite(distance) and distance > 0):
+        raise TakeError(f"--distance: expected a positive number of metres, got {distance}")
+    if units not in ("auto", *UNIT_SCALE):
+        raise TakeError(f"--units: expected auto, {', '.join(UNIT_SCALE)}, got {units!r}")
     specs = {"A": Path(a), "B": Path(b)}
     fighters: dict[str, dict] = {}
     targets = {"A": ((0.0, 0.0), 0.0), "B": ((0.0, float(distance)), 180.0)}
