@@ -494,8 +494,8 @@ def _parse(src: _ByteSource, source: str) -> Motion:
                        f"seconds, found {time_s[:40]!r}") from None
     if not (math.isfinite(frame_time) and MIN_FRAME_TIME <= frame_time <= MAX_FRAME_TIME):
         raise BVHError(f"{source}: line {motion_line + 2}: 'Frame Time:' must be a positive "
-                       f"number of seconds per frame between {MIN_FRAME_TIME:g} and {MAX_FRAME_TIME:g} (10,000 to 0.1 "
-                       f"fps), found {time_s[:40]!r}")
+                       f"number of seconds per frame between {MIN_FRAME_TIME:g} and "
+                       f"{MAX_FRAME_TIME:g} (10,000 to 0.1 fps), found {time_s[:40]!r}")
     n_channels = sum(len(c) for c in hierarchy["channels"])
     warn_list: list[str] = []
     first_line: dict[str, int] = {}

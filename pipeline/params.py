@@ -26,14 +26,13 @@ def load_params(path: Path | None = None) -> dict[str, Any]:
     try:
         doc = yaml.safe_load(p.read_text(encoding="utf-8")) or {}
     except yaml.YAMLError as exc:
-        raise ParamsError(f"{p}: not valid YAML ({exc})") from None
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}: " if mark is not None else ""
+        problem = " ".join(str(getattr(exc, "problem", None) or exc).split())  # one line
+        raise ParamsError(f"{p}: {where}not valid YAML ({problem})") from None
+    except UnicodeDecodeError:
+        raise ParamsError(f"{p}: not UTF-8 text") from None
     if not isinstance(doc, dict):
         raise ParamsError(f"{p}: expected a mapping of stage sections")
     return doc
 
-
-def section(params: dict[str, Any], name: str) -> dict[str, Any]:
-    value = params.get(name) or {}
-    if not isinstance(value, dict):
-        raise ParamsError(f"params.yaml: section '{name}' must be a mapping")
-    return value

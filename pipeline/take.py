@@ -82,7 +82,8 @@ def load_take(folder: Path) -> TakeSpec:
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}: " if mark is not None else ""
-        raise TakeError(f"{path}: {where}not valid YAML ({getattr(exc, 'problem', exc)})") from None
+        problem = " ".join(str(getattr(exc, "problem", None) or exc).split())  # one line
+        raise TakeError(f"{path}: {where}not valid YAML ({problem})") from None
     except UnicodeDecodeError:
         raise TakeError(f"{path}: not UTF-8 text") from None
     if not isinstance(doc, dict):

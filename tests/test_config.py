@@ -155,3 +155,12 @@ def test_errors_raised_by_a_bug_keep_their_traceback(monkeypatch, tmp_path):
     result = runner.invoke(app, ["features", "--interim", str(tmp_path)])
     assert result.exit_code != 0 and isinstance(result.exception, ValueError)
     assert "error:" not in result.output
+
+
+@pytest.mark.parametrize("text", ["segment: [1, 2\n", "\x00\x01", "- just\n- a list\n"])
+def test_a_params_file_that_is_not_yaml_sections_is_one_line(tmp_path, text):
+    path = tmp_path / "p.yaml"
+    path.write_text(text)
+    with pytest.raises(RingsideError) as info:
+        load_config(path)
+    assert str(info.value).startswith(f"{path}: ") and "\n" not in str(info.value)
