@@ -20,7 +20,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from bench.fixtures import SHARED_REAL, long_boxing_file
+from bench.fixtures import SHARED_REAL, irregular_boxing_file, long_boxing_file
 from bench.planner import bench_bouts, bench_planner
 from pipeline.bvh import BVHWarning, read_bvh
 
@@ -95,6 +95,11 @@ def bench_bvh(runs: int) -> dict:
         t_ours, _ = median_time(lambda: ours(long_file), runs)
         t_pybvh, _ = median_time(lambda: pybvh_positions(long_file), max(3, runs // 2))
         assert np.allclose(ours(long_file), pybvh_positions(long_file), atol=1e-6)
+        # The same frames spaced irregularly line by line, timed side by side with pybvh.
+        odd_file = irregular_boxing_file(Path(tmp) / "boxing_x10_irregular.bvh")
+        assert np.array_equal(read_bvh(odd_file).frames, read_bvh(long_file).frames)
+        t_odd, _ = median_time(lambda: ours(odd_file), runs)
+        t_odd_pybvh, _ = median_time(lambda: pybvh_positions(odd_file), max(3, runs // 2))
         peaks = [peak_memory(long_file) for _ in range(5)]
         peak, pos_bytes = int(statistics.median(p for p, _ in peaks)), peaks[0][1]
         size = long_file.stat().st_size
@@ -109,6 +114,9 @@ def bench_bvh(runs: int) -> dict:
         "pybvh_long_s": round(t_pybvh, 4),
         "speedup_vs_pybvh": round(t_pybvh / t_ours, 2),
         "speedup_vs_pybvh_goal": 3.0,
+        "ours_irregular_s": round(t_odd, 4),
+        "pybvh_irregular_s": round(t_odd_pybvh, 4),
+        "speedup_vs_pybvh_irregular": round(t_odd_pybvh / t_odd, 2),
         "ours_boxing_s": round(t_small, 4),
         "bvhio_boxing_s": round(t_bvhio, 4),
         "speedup_vs_bvhio": round(t_bvhio / t_small, 1),

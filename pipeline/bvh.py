@@ -705,7 +705,7 @@ class _FrameRows:
     """Rows of parsed slices gathered in one preallocated (F, C) array."""
 
     def __init__(self, n_channels: int, total_bytes: int) -> None:
-        self.array = np.empty((0, n_channels))
+        self.array = np.empty((0, n_channels), order="F")
         self.rows = 0
         self.total_bytes = total_bytes
         self.seen_bytes = 0
@@ -716,7 +716,7 @@ class _FrameRows:
         if self.rows + n > self.array.shape[0]:
             # Estimate the total from the bytes per line seen so far (+5%), grow if short.
             estimate = int((self.rows + n) * self.total_bytes / self.seen_bytes * 1.05) + 16
-            grown = np.empty((max(estimate, self.rows + n), self.array.shape[1]))
+            grown = np.empty((max(estimate, self.rows + n), self.array.shape[1]), order="F")
             grown[:self.rows] = self.array[:self.rows]
             self.array = grown
         for col, column in enumerate(table.columns):
