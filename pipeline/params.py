@@ -23,16 +23,22 @@ def load_params(path: Path | None = None) -> dict[str, Any]:
         if path is None:
             return {}
         raise ParamsError(f"{p}: params file not found")
-    try:
-        doc = yaml.safe_load(p.read_text(encoding="utf-8")) or {}
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}: " if mark is not None else ""
-        problem = " ".join(str(getattr(exc, "problem", None) or exc).split())  # one line
-        raise ParamsError(f"{p}: {where}not valid YAML ({problem})") from None
-    except UnicodeDecodeError:
-        raise ParamsError(f"{p}: not UTF-8 text") from None
+    doc = read_yaml(p, ParamsError) or {}
     if not isinstance(doc, dict):
         raise ParamsError(f"{p}: expected a mapping of stage sections")
     return doc
 
+
+
+def read_yaml(path: Path, error: type[RingsideError]) -> Any:
+    """The YAML document at ``path``; bad YAML or text is one line of ``error`` naming the
+    file and the line."""
+    try:
+        return yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}: " if mark is not None else ""
+        problem = " ".join(str(getattr(exc, "problem", None) or exc).split())  # one line
+        raise error(f"{path}: {where}not valid YAML ({problem})") from None
+    except UnicodeDecodeError:
+        raise error(f"{path}: not UTF-8 text") from None

@@ -22,6 +22,7 @@ from typing import Any, Literal, TypeAlias
 import yaml
 
 from pipeline.errors import RingsideError
+from pipeline.params import read_yaml
 from pipeline.skeleton import UNIT_SCALE
 
 FighterId: TypeAlias = Literal["A", "B"]
@@ -77,15 +78,7 @@ def load_take(folder: Path) -> TakeSpec:
     path = folder / "take.yaml"
     if not path.is_file():
         raise TakeError(f"{path}: missing; a take folder needs a take.yaml naming fighters A and B")
-    try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}: " if mark is not None else ""
-        problem = " ".join(str(getattr(exc, "problem", None) or exc).split())  # one line
-        raise TakeError(f"{path}: {where}not valid YAML ({problem})") from None
-    except UnicodeDecodeError:
-        raise TakeError(f"{path}: not UTF-8 text") from None
+    doc = read_yaml(path, TakeError)
     if not isinstance(doc, dict):
         raise _field_error(path, "<top level>", "a mapping with 'fighters'", doc)
     known = {"fighters", "units", "skeleton", "fps", "source", "synthetic"}
