@@ -160,6 +160,18 @@ class ReachM:
 
 
 @dataclass(frozen=True)
+class Answer:
+    """One defense's share of the answers to an attack and its delay (truncated normal);
+    the answer ``none`` has a share only."""
+
+    share: float = bounds(ge=0, le=1)
+    delay_mean_s: float | None = bounds(ge=0, optional=True)
+    delay_sd_s: float | None = bounds(gt=0, optional=True)
+    delay_min_s: float | None = bounds(ge=0, optional=True)
+    delay_max_s: float | None = bounds(gt=0, optional=True)
+
+
+@dataclass(frozen=True)
 class SynthConfig:
     """The generator's top-level numbers; ``offense_defense`` and ``body`` are checked by the
     generator itself (``pipeline.synth.generate.validate``)."""
@@ -184,7 +196,7 @@ class SynthConfig:
     attack_weights: dict[str, float] = bounds(ge=0)
     transition_weights: dict[str, float] = bounds(ge=0)
     defense_lead_s: dict[str, float] = bounds(ge=0)
-    offense_defense: dict[str, dict[str, dict[str, float]]]
+    offense_defense: dict[str, dict[str, Answer]]
     body: dict[str, Any]
 
 
@@ -424,6 +436,17 @@ def _check_cross_references(cfg: Config, source: str) -> None:
             if joint not in CANONICAL_JOINTS:
                 raise ConfigError(f"{source}: skeletons.{rig}.{joint}: unknown canonical joint; "
                                   f"expected one of {', '.join(CANONICAL_JOINTS)}")
+    for attack, answers in cfg.synth.offense_defense.items():
+        total = sum(a.share for a in answers.values())
+        if abs(total - 1.0) > 1e-6:
+            raise ConfigError(f"{source}: synth.offense_defense.{attack}: expected shares "
+                              f"summing to 1, found {total:.3f}")
+        for defense, answer in answers.items():
+            absent = [f.name for f in dataclasses.fields(answer)
+                      if getattr(answer, f.name) is None]
+            if defense != "none" and absent:
+                raise ConfigError(f"{source}: synth.offense_defense.{attack}.{defense}: missing "
+                                  f"{', '.join(absent)} (every defense needs its delay)")
     lo, hi = cfg.cluster.k_range
     if lo > hi:
         raise ConfigError(f"{source}: cluster.k_range: expected [low, high] with low <= high, "

@@ -164,3 +164,18 @@ def test_a_params_file_that_is_not_yaml_sections_is_one_line(tmp_path, text):
     with pytest.raises(RingsideError) as info:
         load_config(path)
     assert str(info.value).startswith(f"{path}: ") and "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize(("doc", "pattern"), [
+    (_with("synth.offense_defense.jab.parry.share", 0.9), r"synth\.offense_defense\.jab: expected "
+                                                          r"shares summing to 1, found 1\.600"),
+    (_with("synth.offense_defense.jab.parry.delay_max_s", ...),
+     r"synth\.offense_defense\.jab\.parry: missing delay_max_s"),
+    (_with("synth.offense_defense.jab.parry.delay_sd_s", 0), r"parry\.delay_sd_s: expected a "
+                                                              r"number > 0"),
+])
+def test_the_generator_table_is_checked_with_the_rest(tmp_path, doc, pattern):
+    path = tmp_path / "p.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ConfigError, match=pattern):
+        load_config(path)

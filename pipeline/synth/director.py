@@ -270,5 +270,5 @@ class Director:
 def delay_distribution(pair: dict[str, float]) -> Any:
     """The configured delay distribution of one attack/defense pair: a truncated normal."""
     mean, sd = float(pair["delay_mean_s"]), float(pair["delay_sd_s"])
-    lo, hi = float(pair.get("delay_min_s", 0.02)), float(pair.get("delay_max_s", 0.4))
+    lo, hi = float(pair["delay_min_s"]), float(pair["delay_max_s"])
     return stats.truncnorm((lo - mean) / sd, (hi - mean) / sd, loc=mean, scale=sd)

@@ -175,6 +175,6 @@ def generate(cfg: dict[str, Any], out: Path, labels: Path | None,
                 p.unlink() if p.is_file() else p.rmdir()
             stale.rmdir()
     if labels is not None:
-        table = seed_labels(truths, int(cfg.get("seed_labels_per_class", 3)), rngs[-1])
+        table = seed_labels(truths, int(cfg["seed_labels_per_class"]), rngs[-1])
         write_table(table, Path(labels) / "seed_labels.parquet")
     return ids
