@@ -395,9 +395,8 @@ def metrics(
 def bout(
     a: Annotated[str, typer.Option("--a", help="fighter A's style (params.yaml planner.styles)")],
     b: Annotated[str, typer.Option("--b", help="fighter B's style")],
-    seconds: Annotated[float, typer.Option(help="length of the bout", min=0.1, max=3600.0)] = 30.0,
-    seed: Annotated[int, typer.Option(help="the bout's seed (strike outcomes, start distance)",
-                                      min=0)] = 0,
+    seconds: Annotated[float, typer.Option(help="length of the bout")] = 30.0,
+    seed: Annotated[int, typer.Option(help="the bout's seed (strike outcomes, start distance)")] = 0,
     search: Annotated[str, typer.Option(help="alphabeta or minimax")] = "alphabeta",
     tables: Annotated[Path, typer.Option("--tables", help="curated tables")] = Path("data/curated"),
     raw: Annotated[Path, typer.Option(help="source take folders (for the BVH clips)")] = Path(
@@ -410,6 +409,10 @@ def bout(
     from planner.bouts import BoutSpec, play, write_bout
 
     config = load_config(params)
+    if seed < 0:
+        raise RingsideError(f"--seed: expected a whole number >= 0, got {seed}")
+    if not 0 < seconds <= 3600:
+        raise RingsideError(f"--seconds: expected seconds > 0 and at most 3600, got {seconds:g}")
     if out.exists() and not out.is_dir():
         raise RingsideError(f"--out: {out} is a file; expected a bout folder to write into")
     for option, name in (("--a", a), ("--b", b)):

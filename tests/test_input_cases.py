@@ -94,9 +94,9 @@ def test_compose_with_unknown_units_names_the_option(real_dir, tmp_path):
 
 
 @pytest.mark.parametrize(("args", "pattern"), [
-    (["--seed", "-1"], "--seed"),
-    (["--seconds", "0"], "--seconds"),
-    (["--a", "brawler"], "--a: unknown style 'brawler'"),
+    (["--seed", "-1"], "error: --seed: expected a whole number >= 0, got -1"),
+    (["--seconds", "0"], "error: --seconds: expected seconds > 0"),
+    (["--a", "brawler"], "error: --a: unknown style 'brawler'"),
 ])
 def test_bout_options_are_named_in_their_errors(tmp_path, args, pattern):
     base = {"--a": "long", "--b": "short"}
@@ -105,7 +105,8 @@ def test_bout_options_are_named_in_their_errors(tmp_path, args, pattern):
     cli = ["bout", *[x for kv in base.items() for x in kv], "--tables", str(tmp_path),
            "--out", str(tmp_path / "b")]
     result = runner.invoke(app, cli)
-    assert result.exit_code != 0 and pattern in result.output, result.output
+    assert result.exit_code == 1 and pattern in result.output, result.output
+    assert len([ln for ln in result.output.splitlines() if ln.strip()]) == 1
 
 
 def test_bout_out_on_an_existing_file_says_what_out_must_be(tmp_path):
