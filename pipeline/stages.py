@@ -27,7 +27,7 @@ from pipeline.config import (
 )
 from pipeline.errors import RingsideError
 from pipeline.features import take_features
-from pipeline.interactions import delay_figure, delay_histogram, offense_defense, take_responses
+from pipeline.interactions import delay_histogram, offense_defense, take_responses
 from pipeline.io import write_json, write_table
 from pipeline.labels import first_per_label, load_labels
 from pipeline.metrics import evaluate, interaction_quality, load_truth, load_truth_responses
@@ -40,6 +40,7 @@ from pipeline.schemas import (
     table_from_frame,
 )
 from pipeline.timebase import fps_from_times
+from pipeline.timing_plots import timing_html
 
 Progress = Callable[[str], None] | None
 
@@ -151,8 +152,7 @@ def run_interactions(interim: Path, curated: Path, cfg: InteractionsConfig | Map
 
     with atomic_writer(plots / "delays.csv", "w") as fh:
         hist.to_csv(fh, index=False, lineterminator="\n")
-    html = delay_figure(responses, table, cfg.plot_bin_s).to_html(
-        include_plotlyjs=True, full_html=True, div_id="delays")  # opens offline
+    html = timing_html(responses, table, cfg.plot_bin_s)  # opens offline
     with atomic_writer(plots / "delays.html", "w") as fh:
         fh.write(html)
     return responses, table
