@@ -43,6 +43,7 @@ from pipeline.timebase import fps_from_times
 from pipeline.timing_plots import timing_html
 
 Progress = Callable[[str], None] | None
+_fps = fps_from_times  # the app's name for it, until it imports pipeline.timebase
 
 
 class StageError(RingsideError):
