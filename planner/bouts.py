@@ -23,7 +23,7 @@ from pipeline.schemas import BOUT_SCHEMA, table_from_frame
 from planner.bout import Bout, run_bout
 from planner.export import export_bvh
 from planner.library import ActionLibrary, load_library
-from planner.styles import Rules, load_rules, style
+from planner.styles import Rules, StyleError, load_rules, style
 
 
 @dataclass(frozen=True)
@@ -77,14 +77,14 @@ def bout_specs(params: Mapping[str, Any]) -> list[BoutSpec]:
     cfg = params.get("bouts") or {}
     listed = cfg.get("list") or {}
     if not isinstance(listed, Mapping):
-        raise ValueError("params.yaml: bouts.list must map bout ids to {a, b, seed}")
+        raise StyleError("bouts.list must map bout ids to {a, b, seed}")
     out = []
     for bout_id, f in listed.items():
         try:
             out.append(BoutSpec(str(bout_id), str(f["a"]), str(f["b"]),
                                 float(f.get("seconds", cfg["seconds"])), int(f["seed"])))
         except (KeyError, TypeError, ValueError) as exc:
-            raise ValueError(f"params.yaml: bouts.list.{bout_id} needs a, b and seed "
+            raise StyleError(f"bouts.list.{bout_id} needs a, b and seed "
                              f"({exc})") from None
     return out
 

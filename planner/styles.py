@@ -60,9 +60,9 @@ _STYLE_FIELDS = ("horizon_s", "range_m", "wl", "wf", "wc")  # and beam
 
 def _number(where: str, value: Any, *, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise StyleError(f"params.yaml: {where} must be a number, got {value!r}")
+        raise StyleError(f"{where} must be a number, got {value!r}")
     if positive and value <= 0:
-        raise StyleError(f"params.yaml: {where} must be > 0, got {value!r}")
+        raise StyleError(f"{where} must be > 0, got {value!r}")
     return float(value)
 
 
@@ -71,7 +71,7 @@ def _widths(where: str, value: Any) -> tuple[int, ...]:
         value = [value]
     if (not isinstance(value, list) or not value
             or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in value)):
-        raise StyleError(f"params.yaml: {where} must be a list of widths >= 1 (one per "
+        raise StyleError(f"{where} must be a list of widths >= 1 (one per "
                          f"decision ahead), got {value!r}")
     return tuple(value)
 
@@ -80,14 +80,14 @@ def load_styles(cfg: Mapping[str, Any]) -> dict[str, Style]:
     """Every style of ``planner.styles``, checked field by field."""
     styles = cfg.get("styles")
     if not isinstance(styles, Mapping) or not styles:
-        raise StyleError("params.yaml: planner.styles must map style names to their fields")
+        raise StyleError("planner.styles must map style names to their fields")
     out = {}
     for name, fields in styles.items():
         if not isinstance(fields, Mapping):
-            raise StyleError(f"params.yaml: planner.styles.{name} must be a mapping")
+            raise StyleError(f"planner.styles.{name} must be a mapping")
         missing = [f for f in (*_STYLE_FIELDS, "beam") if f not in fields]
         if missing:
-            raise StyleError(f"params.yaml: planner.styles.{name} lacks {', '.join(missing)}")
+            raise StyleError(f"planner.styles.{name} lacks {', '.join(missing)}")
         vals = {f: _number(f"planner.styles.{name}.{f}", fields[f],
                            positive=f in ("horizon_s", "range_m")) for f in _STYLE_FIELDS}
         out[str(name)] = Style(name=str(name), **vals,
@@ -98,7 +98,7 @@ def load_styles(cfg: Mapping[str, Any]) -> dict[str, Style]:
 def style(cfg: Mapping[str, Any], name: str) -> Style:
     styles = load_styles(cfg)
     if name not in styles:
-        raise StyleError(f"unknown style {name!r}; params.yaml planner.styles has "
+        raise StyleError(f"unknown style {name!r}; planner.styles has "
                          f"{', '.join(sorted(styles))}")
     return styles[name]
 
@@ -106,13 +106,13 @@ def style(cfg: Mapping[str, Any], name: str) -> Style:
 def load_rules(cfg: Mapping[str, Any]) -> Rules:
     def num(key: str, positive: bool = False) -> float:
         if key not in cfg:
-            raise StyleError(f"params.yaml: planner.{key} is missing")
+            raise StyleError(f"planner.{key} is missing")
         return _number(f"planner.{key}", cfg[key], positive=positive)
 
     def table(key: str) -> dict[str, Any]:
         value = cfg.get(key)
         if not isinstance(value, Mapping):
-            raise StyleError(f"params.yaml: planner.{key} must be a mapping")
+            raise StyleError(f"planner.{key} must be a mapping")
         return dict(value)
 
     budget = table("budget")

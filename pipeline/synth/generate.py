@@ -139,18 +139,18 @@ def validate(cfg: dict[str, Any]) -> None:
                 "transition_weights", "range_m", "reach_m", "performers", "body")
     missing = [k for k in required if k not in cfg]
     if missing:
-        raise SynthError(f"params.yaml: section 'synth' lacks {', '.join(missing)}")
+        raise SynthError(f"section 'synth' lacks {', '.join(missing)}")
     for attack, table in cfg["offense_defense"].items():
         total = sum(float(v["share"]) for v in table.values())
         if abs(total - 1.0) > 1e-6:
-            raise SynthError(f"params.yaml: synth.offense_defense.{attack}: shares sum to "
+            raise SynthError(f"synth.offense_defense.{attack}: shares sum to "
                              f"{total:.3f}, expected 1")
         for defense, pair in table.items():
             if defense != "none" and float(pair.get("delay_sd_s", 0)) <= 0:
-                raise SynthError(f"params.yaml: synth.offense_defense.{attack}.{defense}."
+                raise SynthError(f"synth.offense_defense.{attack}.{defense}."
                                  f"delay_sd_s must be positive")
     if cfg["fps"] <= 0 or cfg["seconds"] <= 0 or cfg["takes"] < 1:
-        raise SynthError("params.yaml: synth.fps, synth.seconds and synth.takes must be positive")
+        raise SynthError("synth.fps, synth.seconds and synth.takes must be positive")
 
 
 def generate(cfg: dict[str, Any], out: Path, labels: Path | None,
