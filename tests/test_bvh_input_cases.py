@@ -3,6 +3,8 @@ warning, or one clear BVHError naming the file and the line (issue #15)."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -114,3 +116,20 @@ def test_a_bad_line_in_an_irregular_file_is_still_named(tmp_path):
     head = GOOD.split("1 2 3 4 5 6 7 8 9\n")[0]
     with pytest.raises(BVHError, match="line 20: motion line has 8 values, expected 9"):
         _read(tmp_path, head + "1  2 3 4 5 6 7 8 9 \n1 2 3 4 5 6 7 8\n1 2 3 4 5 6 7 8 9\n")
+
+
+def test_irregular_spacing_stays_on_the_fast_path(monkeypatch, real_dir, tmp_path):
+    from bench.fixtures import irregular_boxing_file, long_boxing_file
+
+    odd = irregular_boxing_file(tmp_path / "odd.bvh", repeats=2)
+    plain = long_boxing_file(tmp_path / "plain.bvh", repeats=2)
+    want = read_bvh(plain).frames
+
+    def no_general_reader(*args, **kwargs):
+        raise AssertionError("the general reader (loadtxt) was used")
+
+    monkeypatch.setattr(np, "loadtxt", no_general_reader)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BVHWarning)
+        got = read_bvh(odd).frames
+    assert np.array_equal(got, want)
