@@ -597,16 +597,14 @@ def _parse_motion_block(source: str, src: _ByteSource, start: int, n_channels: i
             raise  # unreachable: _raise_motion_error always raises
         if frames.shape[1] != n_channels:
             _raise_motion_error(source, body, n_channels, first_line)
-    finite = np.isfinite(frames).all(axis=1)
-    if not finite.all():
-        row = int(np.flatnonzero(~finite)[0])
+    # One pass: a NaN fails the comparison too, so it catches non-finite and absurd values.
+    usable = (np.abs(frames) <= MAX_ABS_VALUE).all(axis=1)
+    if not usable.all():
+        row = int(np.flatnonzero(~usable)[0])
         line_no = _line_of_row(src.read(start, end - start), row, first_line)
-        raise BVHError(f"{source}: line {line_no}: motion values must be finite numbers, "
-                       f"found NaN or infinity")
-    big = (np.abs(frames) > MAX_ABS_VALUE).any(axis=1)
-    if big.any():
-        row = int(np.flatnonzero(big)[0])
-        line_no = _line_of_row(src.read(start, end - start), row, first_line)
+        if not np.isfinite(frames[row]).all():
+            raise BVHError(f"{source}: line {line_no}: motion values must be finite numbers, "
+                           f"found NaN or infinity")
         raise BVHError(f"{source}: line {line_no}: motion values must be at most "
                        f"{MAX_ABS_VALUE:g} in magnitude (a corrupted number?), found "
                        f"{np.abs(frames[row]).max():g}")
@@ -666,7 +664,7 @@ def _read_motion_lines(src: _ByteSource, start: int, end: int,
     out = _FrameRows(n_channels, end - start)
     slices = itertools.chain(_line_slices(src, start, end), [b""])
     with ThreadPoolExecutor(max_workers=1) as pool:
-        ahead: Future[bytes] | None = None
+        ahead: Future[np.ndarray] | None = None
         for chunk, following in itertools.pairwise(slices):
             if chunk is None:
                 return None  # a line longer than a slice: leave it to the general reader
@@ -759,7 +757,7 @@ class _Layout:
     def single_spaced(cls, n_channels: int) -> _Layout:
         return cls(b" ", [True] * n_channels)
 
-    def read(self, chunk: bytes) -> pa.Table | None:
+    def read(self, chunk: bytes | np.ndarray) -> pa.Table | None:
         try:
             table = pcsv.read_csv(pa.py_buffer(chunk), *self.options)
         except (pa.ArrowInvalid, pa.ArrowTypeError, ValueError):
@@ -771,13 +769,15 @@ class _Layout:
 _SEPARATORS_TO_SPACE = bytes.maketrans(b"\t\x0b\x0c", b"   ")
 
 
-def _single_spaced(chunk: bytes) -> bytes:
+def _single_spaced(chunk: bytes) -> np.ndarray:
     """Motion lines with one space between values, none before the first or after the last
     (CR and CRLF line ends become LF). Every byte at or below the space separates values;
-    a number never holds one."""
+    a number never holds one. Returned as bytes in a uint8 array (pyarrow reads it as is)."""
     if b"\r" in chunk:
         chunk = chunk.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
-    b = np.frombuffer(chunk.translate(_SEPARATORS_TO_SPACE), np.uint8)
+    if b"\t" in chunk or b"\x0b" in chunk or b"\x0c" in chunk:
+        chunk = chunk.translate(_SEPARATORS_TO_SPACE)
+    b = np.frombuffer(chunk, np.uint8)
     value = b > 32
     keep = value | (b == 10)
     keep[:-1] |= value[1:]  # of each run of separators, the one just before a value stays
@@ -785,9 +785,7 @@ def _single_spaced(chunk: bytes) -> bytes:
     # ... unless no value precedes it on its line: the run was leading whitespace.
     leading = out == 32
     leading[1:] &= out[:-1] == 10
-    if leading.any():
-        out = out[~leading]
-    return out.tobytes()
+    return out[~leading] if leading.any() else out
 
 
 def _line_of_row(body: bytes, row: int, first_line: int) -> int:
