@@ -98,8 +98,11 @@ def bench_bvh(runs: int) -> dict:
         # The same frames spaced irregularly line by line, timed side by side with pybvh.
         odd_file = irregular_boxing_file(Path(tmp) / "boxing_x10_irregular.bvh")
         assert np.array_equal(read_bvh(odd_file).frames, read_bvh(long_file).frames)
-        t_odd, _ = median_time(lambda: ours(odd_file), runs)
-        t_odd_pybvh, _ = median_time(lambda: pybvh_positions(odd_file), max(3, runs // 2))
+        # Interleaved, so a busy machine slows both readers alike.
+        pairs = [(median_time(lambda: ours(odd_file), 1)[0],
+                  median_time(lambda: pybvh_positions(odd_file), 1)[0]) for _ in range(runs)]
+        t_odd = statistics.median(p[0] for p in pairs)
+        t_odd_pybvh = statistics.median(p[1] for p in pairs)
         peaks = [peak_memory(long_file) for _ in range(5)]
         peak, pos_bytes = int(statistics.median(p for p, _ in peaks)), peaks[0][1]
         size = long_file.stat().st_size

@@ -650,36 +650,47 @@ def _read_motion_lines(src: _ByteSource, start: int, end: int,
     """Fast path for the motion lines, whatever their spacing (runs of spaces or tabs of any
     width, trailing whitespace or none, line by line).
 
-    pyarrow's multithreaded CSV reader parses a slice of lines spaced like the first one as it
-    is; a slice spaced otherwise is first rewritten with one space between values
-    (:func:`_single_spaced`, vectorised, the next slice's in a second thread while pyarrow
-    reads this one) and read again, and so is every slice after it (a file spaced irregularly
-    once mostly is throughout). Returns None when a line holds a value pyarrow cannot read or
-    a count other than ``n_channels``; the caller's general reader then finds the line and
-    says what is wrong with it.
+    pyarrow's multithreaded CSV reader parses slices of lines spaced like the first one as
+    they are; from the first slice spaced otherwise on, every slice is rewritten with one
+    space between values (:func:`_single_spaced`, vectorised) and read so (a file spaced
+    irregularly once mostly is throughout). Returns None when a line holds a value pyarrow
+    cannot read or a count other than ``n_channels``; the caller's general reader then finds
+    the line and says what is wrong with it.
     """
     first = src.read(start, min(1 << 16, end - start)).split(b"\n", 1)[0].rstrip(b"\r")
     layout = _Layout.of_line(first, n_channels)
     single = _Layout.single_spaced(n_channels)
     out = _FrameRows(n_channels, end - start)
-    slices = itertools.chain(_line_slices(src, start, end), [b""])
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        ahead: Future[np.ndarray] | None = None
-        for chunk, following in itertools.pairwise(slices):
+    slices = _line_slices(src, start, end)
+    for chunk in slices:
+        if chunk is None:
+            return None  # a line longer than a slice: leave it to the general reader
+        table = layout.read(chunk) if layout is not None else None
+        if table is None:
+            return _read_respaced(itertools.chain([chunk], slices), single, out)
+        out.add(table, len(chunk))
+    return out.frames()
+
+
+def _read_respaced(slices: Iterator[bytes | None], single: _Layout,
+                   out: _FrameRows) -> np.ndarray | None:
+    """Every slice rewritten single-spaced and read, two at a time in two threads (numpy and
+    pyarrow release the GIL), in order."""
+    def work(chunk: bytes) -> tuple[pa.Table | None, int]:
+        return single.read(_single_spaced(chunk), threads=False), len(chunk)
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        pending: list[Future[tuple[pa.Table | None, int]]] = []
+        for chunk in itertools.chain(slices, [b""]):
             if chunk is None:
-                return None  # a line longer than a slice: leave it to the general reader
-            if layout is not None:
-                table = layout.read(chunk)
-                if table is not None:
-                    out.add(table, len(chunk))
-                    continue
-                layout = None
-            spaced = ahead.result() if ahead is not None else _single_spaced(chunk)
-            ahead = pool.submit(_single_spaced, following) if following else None
-            table = single.read(spaced)
-            if table is None:
                 return None
-            out.add(table, len(chunk))
+            if chunk:
+                pending.append(pool.submit(work, chunk))
+            while pending and (len(pending) > 2 or not chunk):
+                table, n_bytes = pending.pop(0).result()
+                if table is None:
+                    return None
+                out.add(table, n_bytes)
     return out.frames()
 
 
@@ -757,9 +768,13 @@ class _Layout:
     def single_spaced(cls, n_channels: int) -> _Layout:
         return cls(b" ", [True] * n_channels)
 
-    def read(self, chunk: bytes | np.ndarray) -> pa.Table | None:
+    def read(self, chunk: bytes | np.ndarray, threads: bool = True) -> pa.Table | None:
+        read, parse, convert = self.options
+        if not threads:
+            read = pcsv.ReadOptions(column_names=read.column_names, use_threads=False,
+                                    block_size=read.block_size)
         try:
-            table = pcsv.read_csv(pa.py_buffer(chunk), *self.options)
+            table = pcsv.read_csv(pa.py_buffer(chunk), read, parse, convert)
         except (pa.ArrowInvalid, pa.ArrowTypeError, ValueError):
             return None
         return None if any(c.null_count for c in table.columns) else table
