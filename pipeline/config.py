@@ -204,6 +204,9 @@ class SynthConfig:
 class Budget:
     nodes: int = bounds(ge=1)
     seconds: float = bounds(ge=0)
+    # Main's planner (issue #16) adds these two; optional until both branches are merged.
+    deepen: bool | None = None
+    table_entries: int | None = bounds(ge=1, optional=True)
 
 
 @dataclass(frozen=True)
