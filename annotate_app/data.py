@@ -14,9 +14,9 @@ import numpy as np
 import pandas as pd
 
 from pipeline.label_store import Edit, LabelStore, clean_label, paint_ranges
-from pipeline.params import load_params
+from pipeline.config import Config, load_config
 from pipeline.skeleton import CANONICAL_JOINTS
-from pipeline.stages import _fps
+from pipeline.timebase import fps_from_times
 
 CATEGORY_COLOURS = {"attack": "#d62728", "defense": "#1f77b4", "transition": "#2ca02c",
                     "reaction": "#ff7f0e", "idle": "#9e9e9e"}
@@ -96,13 +96,13 @@ class DataRoot:
         path = self.labels_dir / "seed_labels.parquet"
         return pd.read_parquet(path) if path.exists() else pd.DataFrame()
 
-    def params(self) -> dict:
-        """The project's params.yaml (the app runs from the project folder): the same numbers
-        the pipeline computes with."""
-        return dict(load_params(Path("params.yaml"))) if Path("params.yaml").exists() else {}
+    def config(self) -> Config:
+        """The project's params.yaml, checked (the app runs from the project folder): the
+        same numbers the pipeline computes with."""
+        return load_config(Path("params.yaml"))
 
     def taxonomy(self) -> dict[str, dict]:
-        return dict(self.params().get("taxonomy", {}))
+        return dict(self.config().document.get("taxonomy", {}))
 
 
 def poses(frames: pd.DataFrame) -> tuple[dict[str, np.ndarray], float]:
@@ -112,7 +112,7 @@ def poses(frames: pd.DataFrame) -> tuple[dict[str, np.ndarray], float]:
         g = frames[frames["fighter"] == f].sort_values("frame")
         cols = [f"{j}_{a}" for j in CANONICAL_JOINTS for a in "xyz"]
         out[f] = g[cols].to_numpy(np.float32).reshape(len(g), len(CANONICAL_JOINTS), 3)
-    return out, _fps(frames.loc[frames["fighter"] == "A", "t"].to_numpy())
+    return out, fps_from_times(frames.loc[frames["fighter"] == "A", "t"].to_numpy())
 
 
 def timeline(actions: pd.DataFrame, store: LabelStore, take_id: str, fighter: str,

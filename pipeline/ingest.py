@@ -34,6 +34,7 @@ from pipeline.skeleton import (
 from pipeline.take import FIGHTERS, FighterSpec, TakeError, TakeSpec, discover_takes, load_take
 
 FLOOR_JOINTS = ("l_ankle", "l_toe", "r_ankle", "r_toe")
+MIN_FRAMES = 2  # velocities (features) need two frames
 
 
 @dataclass
@@ -71,6 +72,8 @@ def canonical_fighter(motion: Motion, spec: FighterSpec, *, root: int, units: st
     """Canonical positions of one performer of ``motion``, in metres, floor at y = 0
     (``world``: ``motion.positions()`` if the caller already has them)."""
     source = str(spec.file)
+    if motion.n_frames == 0:
+        raise TakeError(f"{source}: no motion frames; a fighter needs at least {MIN_FRAMES}")
     joints = select_performer(motion, root, source=source)
     names = [motion.joint_names[j] for j in joints]
     index = resolve_joint_map(names, joint_map, source=source)
@@ -102,26 +105,34 @@ def resample(positions: np.ndarray, frame_time: float, target_frame_time: float,
     return out.reshape(n_target, *positions.shape[1:])
 
 
-def load_fighters(take: TakeSpec, skeletons: Mapping[str, Mapping[str, str]] | None = None,
-                  *, place: bool = True) -> dict[str, FighterFrames]:
-    """Both fighters of a take as canonical positions in metres (placed unless ``place=False``)."""
+def joint_map_of(take: TakeSpec, skeletons: Mapping[str, Mapping[str, str]] | None
+                 ) -> Mapping[str, str] | None:
+    """The joint map the take names (None for ``skeleton: auto``); an unknown name is an error."""
     skeletons = skeletons or {}
-    if take.skeleton != "auto" and take.skeleton not in skeletons:
+    if take.skeleton == "auto":
+        return None
+    if take.skeleton not in skeletons:
         raise TakeError(f"{take.folder / 'take.yaml'}: field 'skeleton': no joint map named "
                         f"{take.skeleton!r} under 'skeletons' in params.yaml (have: "
                         f"{', '.join(skeletons) or 'none'})")
-    joint_map = skeletons.get(take.skeleton) if take.skeleton != "auto" else None
+    return skeletons[take.skeleton]
+
+
+def load_fighters(take: TakeSpec, skeletons: Mapping[str, Mapping[str, str]] | None = None,
+                  *, place: bool = True) -> dict[str, FighterFrames]:
+    """Both fighters of a take as canonical positions in metres (placed unless ``place=False``)."""
+    joint_map = joint_map_of(take, skeletons)
     motions: dict[Path, Motion] = {}
     out: dict[str, FighterFrames] = {}
     shared = take.fighters["A"].file == take.fighters["B"].file
-    for k, fid in enumerate(FIGHTERS):
+    for fid in FIGHTERS:
         spec = take.fighters[fid]
         if spec.file not in motions:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", BVHWarning)  # kept on Motion.warnings instead
                 motions[spec.file] = read_bvh(spec.file)
         motion = motions[spec.file]
-        root = spec.root if spec.root is not None else (k if shared else 0)
+        root = take.root_of(fid)
         if spec.root is None and not shared and len(motion.roots) > 1:
             raise TakeError(f"{take.folder / 'take.yaml'}: field 'fighters.{fid}.root': "
                             f"{spec.file.name} holds {len(motion.roots)} ROOT hierarchies; "
@@ -133,6 +144,17 @@ def load_fighters(take: TakeSpec, skeletons: Mapping[str, Mapping[str, str]] | N
     return out
 
 
+def take_seconds(take: TakeSpec) -> float:
+    """How long the take lasts once ingested (its shorter fighter), from its BVH files."""
+    motions: dict[Path, Motion] = {}
+    for spec in take.fighters.values():
+        if spec.file not in motions:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", BVHWarning)
+                motions[spec.file] = read_bvh(spec.file)
+    return min(m.n_frames * m.frame_time for m in motions.values())
+
+
 def take_table(take: TakeSpec, fighters: dict[str, FighterFrames]) -> tuple[pa.Table, list[str]]:
     """The frames table of one take: both fighters on one clock at the take's rate."""
     notes: list[str] = []
@@ -141,6 +163,11 @@ def take_table(take: TakeSpec, fighters: dict[str, FighterFrames]) -> tuple[pa.T
     durations = {fid: ff.positions.shape[0] * ff.frame_time for fid, ff in fighters.items()}
     duration = min(durations.values())
     n = int(math.floor(duration / frame_time + 1e-9))
+    if n < MIN_FRAMES:
+        short = min(durations, key=lambda f: durations[f])
+        raise TakeError(f"{take.folder / 'take.yaml'}: fighter {short} "
+                        f"({take.fighters[short].file.name}) has {fighters[short].positions.shape[0]}"
+                        f" frame(s), {n} at the take's rate; a take needs at least {MIN_FRAMES}")
     if abs(durations["A"] - durations["B"]) > max(a.frame_time, b.frame_time):
         notes.append(f"{take.take_id}: fighters last {durations['A']:.2f} s and "
                      f"{durations['B']:.2f} s; both are cut to {n * frame_time:.2f} s")
@@ -190,7 +217,11 @@ def ingest_one(folder: Path, frames_dir: Path,
     """Ingest one take folder into ``frames_dir/<take>.parquet``; returns (rows, warnings)."""
     take = load_take(folder)
     fighters = load_fighters(take, skeletons)
-    table, notes = take_table(take, fighters)
+    try:
+        table, notes = take_table(take, fighters)
+    except MemoryError:
+        raise TakeError(f"{folder / 'take.yaml'}: not enough memory to resample this take "
+                        f"at {take.fps or 1 / fighters['A'].frame_time:g} fps; lower 'fps'") from None
     # t stays exact (frame * frame time): later stages turn it back into a frame rate
     write_table(quantised(table, keep=("t",)), Path(frames_dir) / f"{take.take_id}.parquet")
     return table.num_rows, [w for ff in fighters.values() for w in ff.warnings] + notes

@@ -7,10 +7,12 @@ from typing import Any
 
 import yaml
 
+from pipeline.errors import RingsideError
+
 DEFAULT_PARAMS = Path("params.yaml")
 
 
-class ParamsError(ValueError):
+class ParamsError(RingsideError):
     """params.yaml missing, unreadable, or without a field a stage needs."""
 
 
@@ -21,17 +23,22 @@ def load_params(path: Path | None = None) -> dict[str, Any]:
         if path is None:
             return {}
         raise ParamsError(f"{p}: params file not found")
-    try:
-        doc = yaml.safe_load(p.read_text(encoding="utf-8")) or {}
-    except yaml.YAMLError as exc:
-        raise ParamsError(f"{p}: not valid YAML ({exc})") from None
+    doc = read_yaml(p, ParamsError) or {}
     if not isinstance(doc, dict):
         raise ParamsError(f"{p}: expected a mapping of stage sections")
     return doc
 
 
-def section(params: dict[str, Any], name: str) -> dict[str, Any]:
-    value = params.get(name) or {}
-    if not isinstance(value, dict):
-        raise ParamsError(f"params.yaml: section '{name}' must be a mapping")
-    return value
+
+def read_yaml(path: Path, error: type[RingsideError]) -> Any:
+    """The YAML document at ``path``; bad YAML or text is one line of ``error`` naming the
+    file and the line."""
+    try:
+        return yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}: " if mark is not None else ""
+        problem = " ".join(str(getattr(exc, "problem", None) or exc).split())  # one line
+        raise error(f"{path}: {where}not valid YAML ({problem})") from None
+    except UnicodeDecodeError:
+        raise error(f"{path}: not UTF-8 text") from None

@@ -21,13 +21,16 @@ from typing import Any, Literal, TypeAlias
 
 import yaml
 
+from pipeline.errors import RingsideError
+from pipeline.params import read_yaml
 from pipeline.skeleton import UNIT_SCALE
 
 FighterId: TypeAlias = Literal["A", "B"]
 FIGHTERS: tuple[FighterId, FighterId] = ("A", "B")
+MAX_FPS = 1000.0  # beyond any capture system; higher rates only resample to no use
 
 
-class TakeError(ValueError):
+class TakeError(RingsideError):
     """A take folder or take.yaml that is not valid; the message names the file and the field."""
 
 
@@ -49,6 +52,15 @@ class TakeSpec:
     fps: float | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
+    def root_of(self, fighter: str) -> int:
+        """Which ROOT hierarchy of its file is ``fighter``: the one named, else A the first and
+        B the second when both fighters share one file, else the first."""
+        spec = self.fighters[fighter]
+        if spec.root is not None:
+            return spec.root
+        shared = self.fighters["A"].file == self.fighters["B"].file
+        return FIGHTERS.index(fighter) if shared else 0  # type: ignore[arg-type]
+
 
 def _field_error(path: Path, name: str, expected: str, got: object) -> TakeError:
     return TakeError(f"{path}: field '{name}': expected {expected}, found {got!r}")
@@ -66,14 +78,7 @@ def load_take(folder: Path) -> TakeSpec:
     path = folder / "take.yaml"
     if not path.is_file():
         raise TakeError(f"{path}: missing; a take folder needs a take.yaml naming fighters A and B")
-    try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}: " if mark is not None else ""
-        raise TakeError(f"{path}: {where}not valid YAML ({getattr(exc, 'problem', exc)})") from None
-    except UnicodeDecodeError:
-        raise TakeError(f"{path}: not UTF-8 text") from None
+    doc = read_yaml(path, TakeError)
     if not isinstance(doc, dict):
         raise _field_error(path, "<top level>", "a mapping with 'fighters'", doc)
     known = {"fighters", "units", "skeleton", "fps", "source", "synthetic"}
@@ -120,8 +125,8 @@ def load_take(folder: Path) -> TakeSpec:
     fps = doc.get("fps")
     if fps is not None:
         fps = _number(path, "fps", fps)
-        if fps <= 0:
-            raise _field_error(path, "fps", "a positive frame rate", fps)
+        if not 0 < fps <= MAX_FPS:
+            raise _field_error(path, "fps", f"a frame rate above 0 and at most {MAX_FPS:g}", fps)
     extra = {k: doc[k] for k in ("source", "synthetic") if k in doc}
     return TakeSpec(folder.name, folder, fighters, str(units), skeleton, fps, extra)
 

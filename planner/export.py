@@ -26,13 +26,15 @@ import pandas as pd
 from scipy.spatial.transform import Rotation
 
 from pipeline.bvh import Motion, write_bvh
-from pipeline.ingest import canonical_fighter, select_performer
+from pipeline.errors import RingsideError
+from pipeline.geometry import to_heading_frame, wrap_180, wrap_pi
+from pipeline.ingest import canonical_fighter, joint_map_of, select_performer
 from pipeline.skeleton import UNIT_SCALE
 from pipeline.take import load_take
 from planner.bout import Bout, Step
 
 
-class ExportError(ValueError):
+class ExportError(RingsideError):
     """Source captures the bout cannot be stitched from; the message names the file."""
 
 
@@ -63,19 +65,21 @@ def submotion(motion: Motion, joints: list[int]) -> Motion:
         source=motion.source)
 
 
-def load_source(raw: Path, take_id: str, fighter: str) -> SourceMotion:
+def load_source(raw: Path, take_id: str, fighter: str,
+                skeletons: Mapping[str, Mapping[str, str]] | None = None) -> SourceMotion:
+    """One fighter of a source take, read as ingest read it (same ROOT, same joint map)."""
     from pipeline.bvh import read_bvh
 
     take = load_take(Path(raw) / take_id)
     spec = take.fighters[fighter]
     full = read_bvh(spec.file)
-    shared = take.fighters["A"].file == take.fighters["B"].file
-    root = spec.root if spec.root is not None else ("AB".index(fighter) if shared else 0)
+    root = take.root_of(fighter)
     joints = select_performer(full, root, source=str(spec.file))
     motion = submotion(full, joints)
     world_full = full.positions()  # once: the canonical joints and the root come from it
-    canon = canonical_fighter(full, spec, root=root, units=take.units, joint_map=None,
-                              place=False, world=world_full)
+    canon = canonical_fighter(full, spec, root=root, units=take.units,
+                              joint_map=joint_map_of(take, skeletons), place=False,
+                              world=world_full)
     world = world_full[:, joints]
     scale = UNIT_SCALE[canon.units]
     chans = motion.channels[0]
@@ -114,12 +118,10 @@ def pick_clips(steps: list[Step], actions: pd.DataFrame, graph: pd.DataFrame,
         frac = min(length / max(s.planned_end_t - s.start_t, 1e-6), 1.0)  # of it played
         cost = 0.5 * np.abs(cands["duration_s"].to_numpy() * frac - length)
         if nxt is not None:
-            c, sn = math.cos(s.yaw), math.sin(s.yaw)
-            wx, wz = nxt.x - s.x, nxt.z - s.z
-            lat, fwd = c * wx - sn * wz, sn * wx + c * wz  # into the start-facing frame
+            lat, fwd = to_heading_frame(nxt.x - s.x, nxt.z - s.z, s.yaw)
             cost = cost + np.hypot(cands["dx"].to_numpy() * frac - lat,
                                    cands["dz"].to_numpy() * frac - fwd)
-            turn = (nxt.yaw - s.yaw + math.pi) % (2 * math.pi) - math.pi
+            turn = wrap_pi(nxt.yaw - s.yaw)
             cost = cost + 0.3 * np.abs(np.radians(cands["dyaw"].to_numpy()) * frac - turn)
         best = int(np.argmin(cost))
         if out and (out[-1][0], out[-1][1], s.label) in g.index:
@@ -189,7 +191,7 @@ def _sample(motion: Motion, t: np.ndarray) -> np.ndarray:
     a, b = motion.frames[lo], motion.frames[hi]
     rot = np.array([c.endswith("rotation") for chans in motion.channels for c in chans])
     d = b - a
-    d[:, rot] = (d[:, rot] + 180.0) % 360.0 - 180.0  # the short way round
+    d[:, rot] = wrap_180(d[:, rot])  # the short way round
     return a + w * d
 
 
@@ -216,7 +218,7 @@ def _place(block: np.ndarray, src: SourceMotion, t_src: np.ndarray, s: Step, nxt
         ramp = np.clip((t_out[sel] - s.start_t) / span, 0.0, 1.0)
         ahead = [2 * v[-1] - v[-2] if len(v) > 1 else v[-1] for v in (gx, gz, yaw_nat)]
         corr = np.array([nxt.x - ahead[0], nxt.z - ahead[1],
-                         (nxt.yaw - ahead[2] + math.pi) % (2 * math.pi) - math.pi])
+                         wrap_pi(nxt.yaw - ahead[2])])
     gx, gz = gx + ramp * corr[0], gz + ramp * corr[1]
     extra = turn + ramp * corr[2]
     out = block.copy()
@@ -236,14 +238,14 @@ def _blend(block: np.ndarray, prev_last: np.ndarray, rot_cols: np.ndarray, heigh
     k = min(n, len(block))
     cols = np.r_[rot_cols, height_col]
     jump = prev_last[cols] - block[0, cols]
-    jump[:-1] = (jump[:-1] + 180.0) % 360.0 - 180.0
+    jump[:-1] = wrap_180(jump[:-1])
     w = np.arange(1, k + 1) / (k + 1)
     fade = 1.0 - (3 * w**2 - 2 * w**3)  # smoothstep down from ~1 to ~0
     block[:k, cols] += fade[:, None] * jump
 
 
-def export_bvh(bout: Bout, raw: Path, curated: Path, out_dir: Path,
-               blend_frames: int) -> dict[str, Any]:
+def export_bvh(bout: Bout, raw: Path, curated: Path, out_dir: Path, blend_frames: int, *,
+               skeletons: Mapping[str, Mapping[str, str]] | None = None) -> dict[str, Any]:
     """Write ``out_dir/A.bvh`` and ``B.bvh``; returns the source clip of every step."""
     actions = pd.read_parquet(Path(curated) / "actions.parquet")
     graph = pd.read_parquet(Path(curated) / "action_graph.parquet")
@@ -251,7 +253,8 @@ def export_bvh(bout: Bout, raw: Path, curated: Path, out_dir: Path,
     for fighter in ("A", "B"):
         steps = sorted((s for s in bout.steps if s.fighter == fighter), key=lambda s: s.start_t)
         clips = pick_clips(steps, actions, graph, fighter)
-        sources = {take: load_source(raw, take, fighter) for take in sorted({c[0] for c in clips})}
+        sources = {take: load_source(raw, take, fighter, skeletons)
+                   for take in sorted({c[0] for c in clips})}
         motion = stitch(steps, clips, sources, bout.seconds, blend_frames).motion
         write_bvh(motion, Path(out_dir) / f"{fighter}.bvh")
         report[fighter] = clips

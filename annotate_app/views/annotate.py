@@ -147,7 +147,8 @@ frame = int(state["frame"])
 
 
 def save(edits: list[Edit], *, record: bool = True) -> None:
-    result = store.save(edits, annotator=state["annotator"], base_revision=state[rev_key])
+    result = store.save(edits, annotator=state["annotator"], base_revision=state[rev_key],
+                        take_seconds=n_frames / fps)  # ranges past the take are refused
     first = result.revision - len(edits) + 1
     if result.conflict:
         others = store.events(take)

@@ -30,7 +30,7 @@ responses = data.table("responses")
 if responses.empty:
     st.info("No responses yet: run `make run` (or Rebuild).")
     st.stop()
-cfg = data.params().get("interactions", {})
+cfg = data.config().interactions
 takes = ["all"] + sorted(responses["take_id"].unique())
 c1, c2 = st.columns(2)
 take = c1.selectbox("Take", takes, key="timing_take")
@@ -58,5 +58,5 @@ st.dataframe(nobody.style.format({"share": "{:.0%}", "landed": "{:.0%}"}), hide_
              key="unanswered_table", width="stretch", height=min(38 + 35 * len(nobody), 800))
 st.download_button("Download as CSV", table.to_csv(index=False), "offense_defense.csv",
                    "text/csv", key="download")
-for i, fig in enumerate(timing_figures(r, table, float(cfg.get("plot_bin_s", 0.025)))):
+for i, fig in enumerate(timing_figures(r, table, cfg.plot_bin_s)):
     st.plotly_chart(fig, key=f"timing_{i}")
