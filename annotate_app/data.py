@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pipeline.label_store import Edit, LabelStore, clean_label, paint_ranges
 from pipeline.config import Config, load_config
+from pipeline.label_store import Edit, LabelStore, clean_label, paint_ranges
 from pipeline.skeleton import CANONICAL_JOINTS
 from pipeline.timebase import fps_from_times
 
