@@ -105,8 +105,11 @@ def _on_fighter() -> None:
 def _on_timeline_click() -> None:
     points = (state.get("timeline") or {}).get("selection", {}).get("points", [])
     custom = [p.get("customdata") for p in points if p.get("customdata")]
-    # A chart may report its last click again when redrawn: act on new clicks only.
-    if custom and custom[0] != state.get("_last_click"):
+    # A chart may report its last click again when redrawn: act on new clicks only (a click
+    # that clears the selection forgets the last one, so the same bar can be picked again).
+    if not custom:
+        state["_last_click"] = None
+    elif custom[0] != state.get("_last_click"):
         state["_last_click"] = custom[0]
         _select(str(custom[0][1]), int(custom[0][0]))
 
