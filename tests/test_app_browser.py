@@ -144,6 +144,7 @@ def test_edits_act_on_the_selected_segment_whatever_the_route(server):
         segment.press("Enter")
         expect(segment).to_have_value("3", timeout=15000)
         page.get_by_role("heading", name="Annotate").click()
+        _settle(page)  # leaving the box commits its value again: let that rerun end first
         page.keyboard.press("j")
         expect(segment).to_have_value("4", timeout=15000)
         page.keyboard.press("k")
