@@ -193,6 +193,11 @@ planner:
   max_turn_deg: 40         # each action may re-face the opponent by this much
   back_turn_deg: 90        # ending an action facing further away than this = turning the back
   land_threshold: 0.5      # the planner's model: a strike this likely to land lands (and cuts)
+  # A fighter in guard or a transition may answer a strike this long after its launch (a
+  # decision: a defense cuts its action short, or it carries on). The captures' earliest
+  # answers (offense_defense delay_p10_s of the answers that worked) are 0.03-0.09 s.
+  perception_s: 0.05
+  counter_s: 1.0           # an attack this soon after its fighter's successful defense counters
   reach_m: {l_hand: 0.66, r_hand: 0.66, l_foot: 0.82, r_foot: 0.82}   # pelvis to pelvis
   reach_soft_m: 0.12       # the chance of landing falls to 0 this far beyond reach
   range_sd_m: 0.2          # F_loc: width of the preferred-range bump

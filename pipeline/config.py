@@ -228,6 +228,8 @@ class PlannerConfig:
     max_turn_deg: float = bounds(ge=0, le=180)
     back_turn_deg: float = bounds(gt=0, le=180)
     land_threshold: float = bounds(gt=0, le=1)
+    perception_s: float = bounds(ge=0, le=1)
+    counter_s: float = bounds(gt=0, le=10)
     reach_m: dict[Limb, float] = bounds(gt=0)
     reach_soft_m: float = bounds(gt=0)
     range_sd_m: float = bounds(gt=0)

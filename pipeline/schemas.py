@@ -159,6 +159,7 @@ BOUT_SCHEMA = _schema("bout", [
     pa.field("end_t", pa.float64(), nullable=False),
     pa.field("interrupted", pa.bool_(), nullable=False),
     pa.field("hit_landed", pa.bool_(), nullable=True),  # strikes only
+    pa.field("counter", pa.bool_(), nullable=True),  # strikes: soon after its fighter's defense
     pa.field("x", pa.float64(), nullable=False),  # metres, at the action's start
     pa.field("z", pa.float64(), nullable=False),
     pa.field("yaw", pa.float64(), nullable=False),  # degrees; 0 faces +z

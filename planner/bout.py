@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from planner.decide import Decision, make_planner
-from planner.game import SIDES, Body, BoutGame, State
+from planner.game import CARRY_ON, SIDES, Body, BoutGame, State, answering
 from planner.library import ActionLibrary
 from planner.styles import Rules, Style
 
@@ -39,6 +39,7 @@ class Step:
     yaw: float  # radians at the start
     interrupted: bool = False
     hit_landed: bool | None = None  # strikes only
+    counter: bool | None = None  # strikes only: launched soon after its fighter's defense
 
 
 @dataclass
@@ -62,7 +63,8 @@ class Bout:
             for k, s in enumerate(mine):
                 rows.append(dict(bout_id=self.bout_id, fighter=fighter, step=k, label=s.label,
                                  category=s.category, start_t=s.start_t, end_t=s.end_t,
-                                 interrupted=s.interrupted, hit_landed=s.hit_landed, x=s.x,
+                                 interrupted=s.interrupted, hit_landed=s.hit_landed,
+                                 counter=s.counter, x=s.x,
                                  z=s.z, yaw=math.degrees(s.yaw)))
         return pd.DataFrame(rows)
 
@@ -74,12 +76,15 @@ class _World(BoutGame):
         super().__init__(*args, **kwargs)
         self.outcome = lambda p: bool(rng.random() < p)
         self.events: list[tuple[int, float, bool, bool, Body]] = []
+        self.defended: list[tuple[int, float]] = []  # (side, time) of every defense that counted
 
     def _resolve(self, state: State, side: int, ti: float) -> State:
         after = super()._resolve(state, side, ti)
         landed = after[side].hits > state[side].hits
         cut = after[1 - side].start != state[1 - side].start
         self.events.append((side, ti, landed, cut, after[1 - side]))
+        if after[1 - side].defenses > state[1 - side].defenses:
+            self.defended.append((1 - side, ti))
         return after
 
 
@@ -103,6 +108,7 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
         steps[side].append(_step(world, side, state[side]))
     decisions: list[Decision] = []
     states: list[State] = []
+    defended = [-math.inf, -math.inf]  # each side's latest defense that counted
     while state.t < seconds:
         states.append(state)
         move, decision = planner.decide(state)
@@ -110,7 +116,15 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
         side = world.side(state)
         world.events.clear()
         moved = world.for_decision(state).choose(state, move.label)
-        steps[side].append(_step(world, side, moved.body))
+        if move.label != CARRY_ON:  # carrying on keeps the step that runs
+            if answering(state[side]):  # a defense cuts the running action short
+                steps[side][-1].end_t, steps[side][-1].interrupted = state.t, True
+            steps[side].append(_step(world, side, moved.body))
+            if steps[side][-1].category == "attack":
+                steps[side][-1].counter = state.t - defended[side] <= rules.counter_s
+        for who, ti in world.defended:
+            defended[who] = ti
+        world.defended.clear()
         for attacker, ti, landed, cut, victim in world.events:
             if steps[attacker][-1].category == "attack":
                 steps[attacker][-1].hit_landed = landed
@@ -164,11 +178,17 @@ def _track(steps: dict[int, list[Step]], seconds: float, hz: float = 30.0) -> np
 def _summary(bout: Bout) -> dict[str, Any]:
     hits = {f: sum(1 for s in bout.steps if s.fighter == f and s.hit_landed) for f in SIDES}
     defenses = {"A": bout.final.a.defenses, "B": bout.final.b.defenses}
+    counters = {f: sum(1 for s in bout.steps if s.fighter == f and s.counter) for f in SIDES}
+    answers = dict.fromkeys(SIDES, 0)  # decisions that answered a strike mid-action
+    for st in bout.states:
+        side = BoutGame.side(st)
+        answers[SIDES[side]] += answering(st[side])
     d = np.hypot(bout.track[:, 4] - bout.track[:, 1], bout.track[:, 5] - bout.track[:, 2])
     return {
         "bout_id": bout.bout_id, "seed": bout.seed, "styles": dict(zip(SIDES, bout.styles,
                                                                      strict=True)),
-        "seconds": bout.seconds, "hits": hits, "defenses": defenses,
+        "seconds": bout.seconds, "hits": hits, "defenses": defenses, "counters": counters,
+        "answer_decisions": answers,
         "attacks": {f: sum(1 for s in bout.steps if s.fighter == f and s.category == "attack")
                     for f in SIDES},
         "mean_distance_m": round(float(d.mean()), 4),

@@ -16,7 +16,7 @@ import numpy as np
 
 from planner import kernel
 from planner.decide import Decision, deepens
-from planner.game import SIDES, BoutGame, Move, State
+from planner.game import CARRY_ON, SIDES, BoutGame, Move, State
 from planner.library import ActionLibrary
 from planner.packed import pack_game, pack_state
 from planner.styles import Rules, Style
@@ -58,10 +58,12 @@ class CompiledPlanner:
         self._g = self.packed.arrays
         n, m, width = len(self.packed.labels), self.packed.successors.shape[2], self.packed.width
         self._stack = np.zeros((_PLIES, width))
-        self._w = (self._stack, np.zeros((_PLIES, m, kernel.N_CAND)), np.zeros((_PLIES, 2)),
-                   np.zeros((_PLIES, m), dtype=np.int64), np.zeros((_PLIES, m), dtype=np.int64),
-                   np.zeros(2 * m, dtype=np.bool_), np.zeros(1, dtype=np.int64),
-                   np.zeros(width))
+        m += 1  # the last candidate slot of each ply is carrying on (an answer decision)
+        self._carry = m - 1
+        self._w = (self._stack, np.zeros((_PLIES, m, kernel.N_CAND)),
+                   np.zeros((_PLIES, kernel.N_META)), np.zeros((_PLIES, m), dtype=np.int64),
+                   np.zeros((_PLIES, m), dtype=np.int64), np.zeros(2 * m, dtype=np.bool_),
+                   np.zeros(1, dtype=np.int64), np.zeros(width))
         size = 1 << max(int(rules.table_entries) - 1, 1).bit_length()  # a power of two
         self._table = (np.zeros(size, dtype=np.uint64), np.zeros(size, dtype=np.int64),
                        np.zeros(size, dtype=np.int64), np.zeros(size),
@@ -84,7 +86,8 @@ class CompiledPlanner:
         t0 = time.perf_counter()
         budget_s = self.rules.budget_s if seconds is None else seconds
         ctl = np.array([state.t + self.model.styles[side].horizon_s, side,
-                        t0 + budget_s if math.isfinite(budget_s) and budget_s > 0 else math.inf])
+                        t0 + budget_s if math.isfinite(budget_s) and budget_s > 0 else math.inf,
+                        sum(state.a.usage) + sum(state.b.usage)], dtype=float)
         ctr = self._ctr
         gen = ctr[kernel.N_GEN] + 1
         ctr[:] = 0
@@ -110,6 +113,8 @@ class CompiledPlanner:
         if position < 0:
             return None
         j = int(self._w[3][0, position])
+        if j == self._carry:
+            return CARRY_ON
         cur = int(self._stack[0, kernel.BODY + kernel.BODY_WIDTH * side + kernel.LABEL])
         return self.packed.labels[int(self.packed.successors[side, cur, j])]
 

@@ -11,7 +11,13 @@ attacker facing the victim) times one minus the success rate of the victim's def
 offense/defense table (0 when the defense started later than the latest start that ever
 worked). A strike the model expects to land (chance >= ``land_threshold``) cuts the victim's
 action and inserts a forced reaction (no choice); one landing on a fighter already reacting
-does its damage but does not restart the reaction (no stun-lock). **Simultaneity rule:** when
+does its damage but does not restart the reaction (no stun-lock).
+
+Answers: a fighter in guard or a transition sees an opponent's strike ``perception_s`` after
+its launch; if that is before its own action ends and before the impact, it gets a decision
+then (``alert``): start a defense there (the running action is cut short where it has got to)
+or carry on (``CARRY_ON``, no action started). So a defense is both the forced reaction of
+the paper's interruption-by-attack and a choice the search weighs. **Simultaneity rule:** when
 both actions end at the same instant, A decides first and B decides next, at the same time,
 knowing A's choice (B's decision is the next node, before any time passes).
 
@@ -61,6 +67,7 @@ class Body(NamedTuple):
     z1: float
     yaw1: float
     impact: float  # when its strike lands (inf: none pending)
+    alert: float  # when it may answer the opponent's strike mid-action (inf: no answer due)
     damage: float  # expected damage taken so far
     hits: int  # strikes of its own that landed
     defenses: int  # strikes against it its defenses stopped
@@ -75,7 +82,21 @@ class State(NamedTuple):
     @property
     def t(self) -> float:
         """The time of the next decision."""
-        return min(self.a.end, self.b.end)
+        return min(due(self.a), due(self.b))
+
+
+def due(body: Body) -> float:
+    """When ``body`` decides next: at its action's end, or earlier to answer a strike."""
+    return body.alert if body.alert < body.end else body.end
+
+
+def answering(body: Body) -> bool:
+    """Whether ``body``'s next decision is an answer (mid-action, to the opponent's strike)."""
+    return body.alert < body.end
+
+
+CARRY_ON = "carry_on"  # the answer that lets the strike come and keeps the current action
+ANSWERING = ("idle", "transition")  # categories whose action a defense may cut short
 
 
 class Move:
@@ -178,7 +199,10 @@ class _Candidates(NamedTuple):
 
     labels: np.ndarray
     t: float  # decision time
+    x: float  # where the mover is then
+    z: float
     yaw: float  # heading after re-facing
+    answer: bool  # an answer decision: defenses only, or carry on
     begin: np.ndarray
     end: np.ndarray
     ex: np.ndarray
@@ -242,6 +266,15 @@ class BoutGame:
                 self._answer[self.index[a], self.index[d]] = v
                 self._latest[self.index[a], self.index[d]] = library.latest.get((a, d), INF)
         self._table = [self._choices_table(side) for side in (0, 1)]
+        # Per label: a defense; an action a defense may cut short to answer a strike (idle or
+        # transition, with some defense among its successors).
+        self._defense = [np.array([self.kinds[side].get(i) is not None
+                                   and self.kinds[side][i].category == "defense"
+                                   for i in range(n)]) for side in (0, 1)]
+        self._alertable = [np.array([
+            i in self.kinds[side] and self.kinds[side][i].category in ANSWERING
+            and bool(self._defense[side][list(self.choices[side].get(i, ()))].any())
+            for i in range(n)]) for side in (0, 1)]
         self._cos_back = math.cos(rules.back_turn_rad)
         self._moves: dict[State, list[Move]] = {}
         self.t0 = 0.0
@@ -293,7 +326,8 @@ class BoutGame:
         k = self.kinds[side][label]
         c, s = math.cos(yaw), math.sin(yaw)
         return Body(label, t, t + k.duration, x, z, yaw, x + c * k.dx + s * k.dz,
-                    z - s * k.dx + c * k.dz, yaw + k.dyaw, t + k.impact, damage, hits, defenses, usage)
+                    z - s * k.dx + c * k.dz, yaw + k.dyaw, t + k.impact, INF, damage, hits,
+                    defenses, usage)
 
     # -- the Game protocol
     def for_decision(self, state: State) -> BoutGame:
@@ -308,7 +342,7 @@ class BoutGame:
 
     @staticmethod
     def side(state: State) -> int:
-        return 0 if state.a.end <= state.b.end else 1  # simultaneity rule: A first
+        return 0 if due(state.a) <= due(state.b) else 1  # simultaneity rule: A first
 
     def to_move(self, state: State) -> int:
         return MAX if self.side(state) == 0 else MIN
@@ -332,6 +366,8 @@ class BoutGame:
             side = self.side(state)
             cand = self._candidates(state, side)
             cached = [self._move(state, side, cand, i) for i in self._screen(state, side, cand)]
+            if cand.answer:  # listed last: ties go to the defenses
+                cached.append(self._carry_on(state, side))
             self._moves[state] = cached
         return cached
 
@@ -342,6 +378,8 @@ class BoutGame:
     def choose(self, state: State, label: str) -> Move:
         """The move of starting ``label`` at ``state``, whether or not pruning would keep it."""
         side = self.side(state)
+        if label == CARRY_ON and answering(state[side]):
+            return self._carry_on(state, side)
         cand = self._candidates(state, side)
         hit = np.flatnonzero(cand.labels == self.index.get(label, -1))
         if not len(hit):
@@ -360,16 +398,21 @@ class BoutGame:
         me, o = state[side], state[1 - side]
         k = self._table[side][me.label]
         st, r = self.styles[side], self.rules
-        t = me.end
+        answer = answering(me)
+        if answer:  # cutting the current action short where it has got to
+            t = me.alert
+            x, z, y = position(me, t)
+        else:
+            t, x, z, y = me.end, me.x1, me.z1, me.yaw1
         ox, oz, _ = position(o, t)
         # Re-face the opponent by up to max_turn (the clip is turned as it is stitched, #8).
-        turn = _wrap(math.atan2(ox - me.x1, oz - me.z1) - me.yaw1)
-        yaw = me.yaw1 + max(-r.max_turn_rad, min(r.max_turn_rad, turn))
+        turn = _wrap(math.atan2(ox - x, oz - z) - y)
+        yaw = y + max(-r.max_turn_rad, min(r.max_turn_rad, turn))
         c, s = math.cos(yaw), math.sin(yaw)
         begin = t + k.bridge  # the action proper starts after the bridging frames
         end = begin + k.duration
         total = end - t
-        ex, ez = me.x1 + c * k.dx + s * k.dz, me.z1 - s * k.dx + c * k.dz
+        ex, ez = x + c * k.dx + s * k.dz, z - s * k.dx + c * k.dz
         eyaw = yaw + k.dyaw
         oex, oez = _at(o, end)
         rx, rz = oex - ex, oez - ez
@@ -386,7 +429,7 @@ class BoutGame:
         if k.any_attack:
             f = (impact - t) / total
             vx, vz = _at(o, impact)
-            geom = self._geom(k.reach, me.x1 + (ex - me.x1) * f, me.z1 + (ez - me.z1) * f,
+            geom = self._geom(k.reach, x + (ex - x) * f, z + (ez - z) * f,
                               yaw + k.dyaw * f, vx, vz)
             stop = k.answer[:, o.label] * ((o.start <= impact) & (impact < o.end)
                                           & (o.start - t <= k.latest[:, o.label]))
@@ -394,8 +437,8 @@ class BoutGame:
         # Immediate effect: where the move leaves the fighter (F_loc as a rate, so a long
         # action is not preferred for lasting long), its cost and its strike's prospect.
         rank = st.wl * loc + st.wc * -(r.duration_cost * total + r.usage_cost * usage) + prospect
-        return _Candidates(k.labels, t, yaw, begin, end, ex, ez, eyaw, d, cos_err, gain,
-                           prospect, rank, impact)
+        return _Candidates(k.labels, t, x, z, yaw, answer, begin, end, ex, ez, eyaw, d,
+                           cos_err, gain, prospect, rank, impact)
 
     def _geom(self, reach: Any, ax: Any, az: Any, ayaw: Any, vx: Any, vz: Any) -> np.ndarray:
         """Chance a strike is in reach and aimed at the victim (1 inside reach, then falling
@@ -413,24 +456,27 @@ class BoutGame:
         keep = cand.cos_err >= self._cos_back  # turning the back
         mid = (cand.t + cand.end) / 2
         omx, omz = _at(o, mid)
-        mx, mz = omx - (me.x1 + cand.ex) / 2, omz - (me.z1 + cand.ez) / 2
+        mx, mz = omx - (cand.x + cand.ex) / 2, omz - (cand.z + cand.ez) / 2
         keep &= (cand.d >= r.min_separation_m) & (  # interpenetration, at the end or midway
             mx * mx + mz * mz >= r.min_separation_m ** 2)
-        if cand.t < o.impact < INF:
+        if cand.answer:
+            # An answer: a defense or carrying on (added by ``moves``), the search's choice.
+            keep &= self._defense[side][cand.labels]
+        elif cand.t < o.impact < INF:
             # Ignoring an incoming strike: drop moves under which it lands if one avoids it.
             okind = self.kinds[1 - side][o.label]
             ax, az, ayaw = position(o, o.impact)
             f = np.minimum((o.impact - cand.t) / (cand.end - cand.t), 1.0)
-            geom = self._geom(okind.reach, ax, az, ayaw, me.x1 + (cand.ex - me.x1) * f,
-                              me.z1 + (cand.ez - me.z1) * f)
+            geom = self._geom(okind.reach, ax, az, ayaw, cand.x + (cand.ex - cand.x) * f,
+                              cand.z + (cand.ez - cand.z) * f)
             k = self._table[side][me.label]
             stop = k.answered[o.label] * ((o.impact < cand.end)
                                           & (cand.t - o.start <= k.answer_latest[o.label]))
             lands = geom * (1.0 - stop) >= r.land_threshold
             if (keep & ~lands).any():
                 keep &= ~lands
-        if not keep.any():
-            keep[:] = True  # a fighter always has a move
+        if not keep.any() and not cand.answer:
+            keep[:] = True  # a fighter always has a move (an answering one: carrying on)
         idx = np.flatnonzero(keep)
         width = self.beam_width(sum(state.a.usage) + sum(state.b.usage))
         if len(idx) > width:
@@ -457,13 +503,29 @@ class BoutGame:
         usage = list(me.usage)
         usage[label] += 1
         impact = float(cand.impact[i]) if self.kinds[side][label].impact < INF else INF
-        body = Body(label, me.end, float(cand.end[i]), me.x1, me.z1, cand.yaw,
-                    float(cand.ex[i]), float(cand.ez[i]), float(cand.eyaw[i]), impact,
+        body = Body(label, cand.t, float(cand.end[i]), cand.x, cand.z, cand.yaw,
+                    float(cand.ex[i]), float(cand.ez[i]), float(cand.eyaw[i]), impact, INF,
                     me.damage, me.hits, me.defenses, tuple(usage))
         bodies = [state.a, state.b]
         bodies[side] = body
+        o = bodies[1 - side]
+        if impact < INF and self._alertable[1 - side][o.label]:
+            # The opponent sees the strike launched and may answer it (perception delay).
+            seen = cand.t + self.rules.perception_s
+            if seen < o.end - 1e-9 and seen < impact:
+                bodies[1 - side] = o._replace(alert=seen)
         score = state.score + (1.0 if side == 0 else -1.0) * float(cand.gain[i])
         return self._advance(State(bodies[0], bodies[1], score)), body
+
+    def _carry_on(self, state: State, side: int) -> Move:
+        """The answer of letting the strike come: the current action goes on."""
+        def make() -> tuple[State, Body]:
+            body = state[side]._replace(alert=INF)
+            child = State(body, state.b, state.score) if side == 0 else State(
+                state.a, body, state.score)
+            return self._advance(child), body
+
+        return Move(CARRY_ON, 0.0, make)
 
     def _chance(self, attacker: Body, victim: Body, kind: Kind, t: float) -> tuple[float, float]:
         """(chance the strike lands, geometric chance) against ``victim`` as it is at ``t``."""
@@ -485,7 +547,7 @@ class BoutGame:
         """Resolve every strike that lands before the next decision, in time order."""
         while True:
             a, b = state.a, state.b
-            t_dec = min(a.end, b.end)
+            t_dec = min(due(a), due(b))
             ti = min(a.impact, b.impact)
             if ti > t_dec or ti == INF:
                 return state

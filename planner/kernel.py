@@ -28,26 +28,30 @@ INF = math.inf
 PI = math.pi
 TWO_PI = 2 * math.pi
 
-# Row layout: SCORE, then a Body's fields at BODY + 13 * side, then usage at USAGE + n * side.
-SCORE, BODY, BODY_WIDTH = 0, 1, 13
-LABEL, START, END, X0, Z0, YAW0, X1, Z1, YAW1, IMPACT, DAMAGE, HITS, DEFENSES = range(13)
+# Row layout: SCORE, then a Body's fields at BODY + 14 * side, then usage at USAGE + n * side.
+SCORE, BODY, BODY_WIDTH = 0, 1, 14
+LABEL, START, END, X0, Z0, YAW0, X1, Z1, YAW1, IMPACT, ALERT, DAMAGE, HITS, DEFENSES = range(14)
 USAGE = BODY + 2 * BODY_WIDTH
-# kind[side, label, field]
-K_DURATION, K_DX, K_DZ, K_DYAW, K_IMPACT, K_REACH, K_DAMAGE, K_REACTION, K_STRIKE = range(9)
+# kind[side, label, field]; K_ALERTABLE: a defense may cut it short to answer a strike
+(K_DURATION, K_DX, K_DZ, K_DYAW, K_IMPACT, K_REACH, K_DAMAGE, K_REACTION, K_STRIKE, K_DEFENSE,
+ K_ALERTABLE) = range(11)
+N_KIND = 11
 # move[side, label, j, field]: the j-th successor as BoutGame._choices_table has it
 M_BRIDGE, M_DURATION, M_DX, M_DZ, M_DYAW, M_IMPACT, M_REACH, M_DAMAGE = range(8)
 # style[side, field]
 S_HORIZON, S_RANGE, S_WL, S_WF, S_WC = range(5)
 # rules[field]
 (R_MIN_SEP, R_MIN_SEP_SQ, R_MAX_TURN, R_COS_BACK, R_LAND, R_REACH_SOFT, R_RANGE_SD, R_FACE,
- R_OVERLAP, R_DURATION_COST, R_USAGE_COST) = range(11)
-# cand[ply, j, field]: one decision's candidates
+ R_OVERLAP, R_DURATION_COST, R_USAGE_COST, R_PERCEPTION) = range(12)
+# cand[ply, j, field]: one decision's candidates; the last j of each ply is carrying on
 C_END, C_EX, C_EZ, C_EYAW, C_D, C_COS, C_GAIN, C_RANK, C_IMPACT = range(9)
 N_CAND = 9
-# meta[ply, field]: the decision's time and the mover's heading after re-facing
-T_TIME, T_YAW = range(2)
-# ctl[field] (float64): the searched decision
-CTL_HORIZON_END, CTL_ROOT_SIDE, CTL_DEADLINE = range(3)
+# meta[ply, field]: the decision's time, the mover's heading after re-facing, where it is,
+# and whether the decision is an answer (1.0) to the opponent's strike
+T_TIME, T_YAW, T_X, T_Z, T_ANSWER = range(5)
+N_META = 5
+# ctl[field] (float64): the searched decision (PLY0: decisions taken before it)
+CTL_HORIZON_END, CTL_ROOT_SIDE, CTL_DEADLINE, CTL_PLY0 = range(4)
 # ctr[field] (int64): what a search did, and its limits
 (N_NODES, N_LEAVES, N_CUTOFFS, N_TABLE_HITS, N_CUTS, N_BUDGET, N_OUT, N_GEN, N_DEEPEST,
  N_USE_TABLE) = range(10)
@@ -164,6 +168,7 @@ def _start_body(row, b: int, kind, side: int, label: int, t: float, x: float, z:
     row[b + Z1] = z - s * dx + c * dz
     row[b + YAW1] = yaw + kind[side, label, K_DYAW]
     row[b + IMPACT] = t + kind[side, label, K_IMPACT]
+    row[b + ALERT] = INF
 
 
 @njit(cache=True)
@@ -226,7 +231,7 @@ def advance(row, g) -> None:  # type: ignore[no-untyped-def]
     """Resolve every strike that lands before the next decision, in time order (model)."""
     a, b = BODY, BODY + BODY_WIDTH
     while True:
-        t_dec = min(row[a + END], row[b + END])
+        t_dec = min(_due(row, a), _due(row, b))
         ti = min(row[a + IMPACT], row[b + IMPACT])
         if ti > t_dec or ti == INF:
             return
@@ -234,13 +239,19 @@ def advance(row, g) -> None:  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
+def _due(row, b: int) -> float:  # type: ignore[no-untyped-def]
+    """game.due: the body's next decision (its end, or an answer before it)."""
+    return row[b + ALERT] if row[b + ALERT] < row[b + END] else row[b + END]
+
+
+@njit(cache=True)
 def side_of(row) -> int:
-    return 0 if row[BODY + END] <= row[BODY + BODY_WIDTH + END] else 1
+    return 0 if _due(row, BODY) <= _due(row, BODY + BODY_WIDTH) else 1
 
 
 @njit(cache=True)
 def time_of(row) -> float:
-    return min(row[BODY + END], row[BODY + BODY_WIDTH + END])
+    return min(_due(row, BODY), _due(row, BODY + BODY_WIDTH))
 
 
 # -- a decision's moves (BoutGame._candidates, _screen, order)
@@ -253,14 +264,19 @@ def candidates(row, side: int, g, cand, meta, ply: int, n_labels: int) -> int:  
         g[1], g[2], g[3], g[4], g[5], g[6], g[8], g[10])
     me, o = BODY + BODY_WIDTH * side, BODY + BODY_WIDTH * (1 - side)
     cur = int(row[me + LABEL])
-    t = row[me + END]
+    mid = row[me + ALERT] < row[me + END]  # an answer decision
+    if mid:  # cutting the current action short where it has got to
+        t = row[me + ALERT]
+        x1, z1, y1 = _position(row, me, t)
+    else:
+        t, x1, z1, y1 = row[me + END], row[me + X1], row[me + Z1], row[me + YAW1]
     ox, oz, _ = _position(row, o, t)
-    turn = _wrap(math.atan2(ox - row[me + X1], oz - row[me + Z1]) - row[me + YAW1])
+    turn = _wrap(math.atan2(ox - x1, oz - z1) - y1)
     mt = rules[R_MAX_TURN]
-    yaw = row[me + YAW1] + max(-mt, min(mt, turn))
+    yaw = y1 + max(-mt, min(mt, turn))
     c, s = math.cos(yaw), math.sin(yaw)
-    meta[ply, T_TIME], meta[ply, T_YAW] = t, yaw
-    x1, z1 = row[me + X1], row[me + Z1]
+    meta[ply, T_TIME], meta[ply, T_YAW], meta[ply, T_X], meta[ply, T_Z] = t, yaw, x1, z1
+    meta[ply, T_ANSWER] = 1.0 if mid else 0.0
     range_m, wl, wf, wc = style[side, S_RANGE], style[side, S_WL], style[side, S_WF], style[
         side, S_WC]
     sd, face, overlap, sep = rules[R_RANGE_SD], rules[R_FACE], rules[R_OVERLAP], rules[R_MIN_SEP]
@@ -316,7 +332,8 @@ def screen(row, side: int, g, cand, meta, ply: int, n: int, width: int, keep, ou
     me, o = BODY + BODY_WIDTH * side, BODY + BODY_WIDTH * (1 - side)
     cur = int(row[me + LABEL])
     t = meta[ply, T_TIME]
-    x1, z1 = row[me + X1], row[me + Z1]
+    x1, z1 = meta[ply, T_X], meta[ply, T_Z]
+    reply = meta[ply, T_ANSWER] != 0.0  # an answer decision
     sep, sep_sq = rules[R_MIN_SEP], rules[R_MIN_SEP_SQ]
     any_keep = False
     cos_back = rules[R_COS_BACK]
@@ -326,10 +343,14 @@ def screen(row, side: int, g, cand, meta, ply: int, n: int, width: int, keep, ou
         mx, mz = omx - (x1 + cand[ply, j, C_EX]) / 2, omz - (z1 + cand[ply, j, C_EZ]) / 2
         k = (cand[ply, j, C_COS] >= cos_back) and (cand[ply, j, C_D] >= sep) and (
             mx * mx + mz * mz >= sep_sq)
+        if reply:  # an answer: a defense, or carrying on (added below)
+            k = k and kind[side, succ[side, cur, j], K_DEFENSE] != 0.0
         keep[j] = k
         any_keep |= k
     o_impact = row[o + IMPACT]
-    if t < o_impact < INF:  # ignoring an incoming strike: drop moves under which it lands
+    if reply:
+        any_keep = True  # carrying on is always a move
+    elif t < o_impact < INF:  # ignoring an incoming strike: drop moves under which it lands
         olab = int(row[o + LABEL])
         ax, az, ayaw = _position(row, o, o_impact)
         reach, soft, land = kind[1 - side, olab, K_REACH], rules[R_REACH_SOFT], rules[R_LAND]
@@ -367,27 +388,43 @@ def screen(row, side: int, g, cand, meta, ply: int, n: int, width: int, keep, ou
             out[b + 1] = v
         count = width
         out[:count].sort()
+    if reply:  # carrying on, listed last
+        carry = cand.shape[1] - 1
+        cand[ply, carry, C_GAIN], cand[ply, carry, C_RANK] = 0.0, 0.0
+        out[count] = carry
+        count += 1
     return count
 
 
 @njit(cache=True)
 def play(stack, ply: int, side: int, j: int, g, cand, meta, n_labels: int) -> None:
     """The child of stack[ply] by candidate ``j`` into stack[ply + 1] (BoutGame._child)."""
-    kind, succ = g[0], g[1]
+    kind, succ, rules = g[0], g[1], g[10]
     src, dst = stack[ply], stack[ply + 1]
     for i in range(src.shape[0]):
         dst[i] = src[i]
-    me = BODY + BODY_WIDTH * side
-    lb = succ[side, int(src[me + LABEL]), j]
-    dst[USAGE + n_labels * side + lb] += 1.0
-    dst[me + LABEL] = lb
-    dst[me + START] = src[me + END]
-    dst[me + END] = cand[ply, j, C_END]
-    dst[me + X0], dst[me + Z0], dst[me + YAW0] = src[me + X1], src[me + Z1], meta[ply, T_YAW]
-    dst[me + X1], dst[me + Z1] = cand[ply, j, C_EX], cand[ply, j, C_EZ]
-    dst[me + YAW1] = cand[ply, j, C_EYAW]
-    dst[me + IMPACT] = cand[ply, j, C_IMPACT] if kind[side, lb, K_IMPACT] < INF else INF
-    dst[SCORE] = src[SCORE] + (1.0 if side == 0 else -1.0) * cand[ply, j, C_GAIN]
+    me, o = BODY + BODY_WIDTH * side, BODY + BODY_WIDTH * (1 - side)
+    if j == cand.shape[1] - 1:  # carrying on (BoutGame._carry_on)
+        dst[me + ALERT] = INF
+    else:
+        t = meta[ply, T_TIME]
+        lb = succ[side, int(src[me + LABEL]), j]
+        dst[USAGE + n_labels * side + lb] += 1.0
+        dst[me + LABEL] = lb
+        dst[me + START] = t
+        dst[me + END] = cand[ply, j, C_END]
+        dst[me + X0], dst[me + Z0], dst[me + YAW0] = meta[ply, T_X], meta[ply, T_Z], meta[
+            ply, T_YAW]
+        dst[me + X1], dst[me + Z1] = cand[ply, j, C_EX], cand[ply, j, C_EZ]
+        dst[me + YAW1] = cand[ply, j, C_EYAW]
+        impact = cand[ply, j, C_IMPACT] if kind[side, lb, K_IMPACT] < INF else INF
+        dst[me + IMPACT] = impact
+        dst[me + ALERT] = INF
+        dst[SCORE] = src[SCORE] + (1.0 if side == 0 else -1.0) * cand[ply, j, C_GAIN]
+        if impact < INF and kind[1 - side, int(dst[o + LABEL]), K_ALERTABLE] != 0.0:
+            seen = t + rules[R_PERCEPTION]  # the opponent may answer the strike
+            if seen < dst[o + END] - 1e-9 and seen < impact:
+                dst[o + ALERT] = seen
     if min(dst[BODY + IMPACT], dst[BODY + BODY_WIDTH + IMPACT]) < INF:  # a strike pending
         advance(dst, g)
 
@@ -402,7 +439,11 @@ def expand(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
     n_labels = (stack.shape[1] - USAGE) // 2
     n = candidates(row, side, g, cand, meta, ply, n_labels)
     root = int(ctl[CTL_ROOT_SIDE])
-    width = beam[root, min(ply, beam.shape[1] - 1)]
+    taken = 0.0  # decisions taken since the searched one (BoutGame.beam_width)
+    for i in range(USAGE, row.shape[0]):
+        taken += row[i]
+    dec = int(taken - ctl[CTL_PLY0])
+    width = beam[root, min(max(dec, 0), beam.shape[1] - 1)]
     return screen(row, side, g, cand, meta, ply, n, width, keep, moves[ply])
 
 

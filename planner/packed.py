@@ -14,7 +14,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.game import Body, BoutGame, State
-from planner.kernel import BODY, BODY_WIDTH, DEFENSES, HITS, LABEL, SCORE, START, USAGE
+from planner.kernel import (
+    BODY,
+    BODY_WIDTH,
+    DEFENSES,
+    HITS,
+    LABEL,
+    N_KIND,
+    SCORE,
+    START,
+    USAGE,
+)
 
 
 @dataclass(frozen=True)
@@ -22,7 +32,7 @@ class PackedGame:
     """``BoutGame``'s tables as arrays (n labels, up to m successors per label)."""
 
     labels: tuple[str, ...]
-    kind: np.ndarray  # (2, n, 9) float64
+    kind: np.ndarray  # (2, n, kernel.N_KIND) float64
     successors: np.ndarray  # (2, n, m) int64 label indices, in label order
     n_successors: np.ndarray  # (2, n) int64
     move: np.ndarray  # (2, n, m, 8) float64
@@ -32,7 +42,7 @@ class PackedGame:
     reaction: np.ndarray  # (2, n) int64: the reaction a strike of this label forces
     style: np.ndarray  # (2, 5) float64
     beam: np.ndarray  # (2, b) int64, padded with the last width
-    rules: np.ndarray  # (11,) float64
+    rules: np.ndarray  # (12,) float64
 
     @property
     def arrays(self) -> tuple[np.ndarray, ...]:
@@ -50,7 +60,7 @@ def pack_game(game: BoutGame) -> PackedGame:
     """The arrays of ``game`` (its styles, rules, library and action graph)."""
     n = len(game.labels)
     m = max(len(nxt) for side in (0, 1) for nxt in game.choices[side].values())
-    kind = np.zeros((2, n, 9))
+    kind = np.zeros((2, n, N_KIND))
     succ = np.full((2, n, m), -1, dtype=np.int64)
     n_succ = np.zeros((2, n), dtype=np.int64)
     move = np.zeros((2, n, m, 8))
@@ -59,7 +69,8 @@ def pack_game(game: BoutGame) -> PackedGame:
     for side in (0, 1):
         for i, k in game.kinds[side].items():
             kind[side, i] = (k.duration, k.dx, k.dz, k.dyaw, k.impact, k.reach, k.damage,
-                             k.category == "reaction", k.category == "attack")
+                             k.category == "reaction", k.category == "attack",
+                             game._defense[side][i], game._alertable[side][i])
         for cur, ch in game._table[side].items():
             j = len(ch.labels)
             succ[side, cur, :j] = ch.labels
@@ -76,7 +87,8 @@ def pack_game(game: BoutGame) -> PackedGame:
     r = game.rules
     rules = np.array([r.min_separation_m, r.min_separation_m ** 2, r.max_turn_rad,
                       game._cos_back, r.land_threshold, r.reach_soft_m, r.range_sd_m,
-                      r.face_weight, r.overlap_penalty, r.duration_cost, r.usage_cost])
+                      r.face_weight, r.overlap_penalty, r.duration_cost, r.usage_cost,
+                      r.perception_s])
     return PackedGame(tuple(game.labels), kind, succ, n_succ, move, any_strike,
                       game._answer.copy(), game._latest.copy(), reaction, style, beam, rules)
 

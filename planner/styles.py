@@ -54,6 +54,8 @@ class Rules:
     budget_s: float
     budget_nodes: int
     table_entries: int  # the compiled engine's transposition table (rounded up to 2**k)
+    perception_s: float  # a strike's launch to the defender's answer decision
+    counter_s: float  # an attack this soon after its fighter's successful defense: a counter
     deepen: bool = True  # iterative deepening under the node budget (always under a time limit)
 
 
@@ -145,5 +147,7 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
         budget_nodes=int(_number("planner.budget.nodes", budget.get("nodes"), positive=True)),
         table_entries=int(_number("planner.budget.table_entries", budget.get("table_entries"),
                                   positive=True)),
+        perception_s=num("perception_s"),
+        counter_s=num("counter_s", True),
         deepen=_flag("planner.budget.deepen", budget.get("deepen", True)),
     )

@@ -82,6 +82,30 @@ def test_same_seed_same_bytes_other_seed_other_bout(data, bout_dir, tmp_path):
     assert (other / "A.bvh").read_bytes() != (bout_dir / "A.bvh").read_bytes()
 
 
+def test_counters_follow_the_fighters_own_defenses_and_add_up(data):
+    cfg = PARAMS["planner"]
+    window = cfg["counter_s"]
+    total = 0
+    for seed in (1, 2):
+        bout = play(BoutSpec("c", "short", "short", 20.0, seed), data / "curated", cfg)
+        t, s = bout.table(), bout.summary
+        attacks = t[t["category"] == "attack"]
+        assert attacks["counter"].notna().all() and t.loc[t["category"] != "attack",
+                                                         "counter"].isna().all()
+        for f in "AB":
+            mine = attacks[attacks["fighter"] == f]
+            assert s["counters"][f] == int(mine["counter"].sum())
+            defenses = t[(t["fighter"] == f) & (t["category"] == "defense")]
+            for r in mine[mine["counter"]].itertuples():
+                # the defense that counted ran at the strike's impact, before the counter
+                before = defenses[defenses["start_t"] < r.start_t]
+                assert len(before) and r.start_t - before["start_t"].max() <= window + 1.0
+        total += sum(s["counters"].values())
+        # defenders answered strikes mid-guard: each answer that defended cut its action
+        assert sum(s["answer_decisions"].values()) > 0
+    assert total > 0
+
+
 def test_minimax_and_alphabeta_give_the_identical_bout(data):
     cfg = PARAMS["planner"]
     spec = BoutSpec("mm", "short", "short", 5.0, 11)

@@ -17,7 +17,7 @@ from planner import kernel
 from planner.bout import run_bout
 from planner.compiled import CompiledPlanner
 from planner.decide import Planner, make_planner
-from planner.game import BoutGame
+from planner.game import BoutGame, answering
 from planner.library import load_library
 from planner.packed import pack_state, unpack_state
 from planner.search import Searcher, minimax
@@ -49,6 +49,14 @@ def states(lib):
                     engine="reference").states
 
 
+@pytest.fixture(scope="module")
+def answers(states):
+    """The states among them where a fighter answers a strike mid-action."""
+    picked = [s for s in states if answering(s[BoutGame.side(s)])]
+    assert len(picked) >= 3  # the game's answer decisions happen in real bouts
+    return picked
+
+
 def both(lib, horizon, beam):
     st = dataclasses.replace(style(CFG, "short"), horizon_s=horizon, beam=beam)
     return BoutGame(lib, (st, st), RULES), CompiledPlanner(lib, (st, st), RULES)
@@ -56,10 +64,11 @@ def both(lib, horizon, beam):
 
 @pytest.mark.parametrize(("horizon", "beam"), [
     (1.0, None), (2.0, None), (3.0, None), (1.0, FULL), (2.0, FULL), (3.0, FULL)])
-def test_same_value_and_move_as_the_reference(lib, states, horizon, beam):
+def test_same_value_and_move_as_the_reference(lib, states, answers, horizon, beam):
     beam = beam or style(CFG, "short").beam
     game, fast = both(lib, horizon, beam)
-    for s in states[:12] if beam != FULL else states[:4]:  # full width: bigger trees
+    # full width: bigger trees; answer decisions (defend or carry on) included
+    for s in states[:12] + answers[:4] if beam != FULL else states[:3] + answers[:2]:
         game.for_decision(s)
         want = Searcher(game, order=game.order).search(s, 64)
         got = fast.run(s, nodes=0, deepening=False)
@@ -73,14 +82,14 @@ def test_same_value_and_move_as_the_reference(lib, states, horizon, beam):
             assert fast_mm.value == pytest.approx(mm.value, abs=1e-9)
 
 
-def test_decisions_under_the_budget_match_the_reference_exactly(lib, states):
+def test_decisions_under_the_budget_match_the_reference_exactly(lib, states, answers):
     styles = (style(CFG, "long"), style(CFG, "short"))
     ref, fast = Planner(lib, styles, RULES), make_planner(lib, styles, RULES)
     tight = dataclasses.replace(RULES, budget_nodes=150)  # runs out: the deepest completed
     ref_t, fast_t = Planner(lib, styles, tight), CompiledPlanner(lib, styles, tight)
     once = dataclasses.replace(RULES, deepen=False, budget_nodes=150)  # one search, or none
     ref_o, fast_o = Planner(lib, styles, once), CompiledPlanner(lib, styles, once)
-    for s in states[:10]:
+    for s in states[:10] + answers[:3]:
         for r, f in ((ref, fast), (ref_t, fast_t), (ref_o, fast_o)):
             (m1, d1), (m2, d2) = r.decide(s), f.decide(s)
             assert m1.label == m2.label and d1.value == pytest.approx(d2.value, abs=1e-9)
@@ -116,9 +125,9 @@ def test_whole_bouts_are_the_same_bytes_with_either_engine(data, tmp_path):
         assert {"bout.parquet", "A.bvh", "B.bvh"} <= set(files["compiled"])
 
 
-def test_packing_keeps_every_field(states):
+def test_packing_keeps_every_field(states, answers):
     n = len(states[0].a.usage)
-    for s in states[:5]:
+    for s in states[:5] + answers[:2]:
         assert unpack_state(pack_state(s, n), n) == s
 
 

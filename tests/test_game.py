@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from planner.game import BoutGame, State, position
+from planner.game import CARRY_ON, BoutGame, State, answering, position
 from planner.library import build_library
 from planner.search import MAX, MIN, Searcher, minimax
 from planner.styles import StyleError, load_rules, load_styles, style
@@ -86,9 +86,57 @@ def test_strike_that_lands_cuts_the_victim_with_a_forced_reaction():
     assert s2p.b.damage == pytest.approx(0.1 * RULES.damage["jab"])  # 10% still gets through
 
 
+def _jab_mid_guard(game):
+    """A steps in (0.5 .. 0.9) while B guards (0.5 .. 1.0); A jabs at 0.9 (impact 1.1)."""
+    s0 = game.start(distance=0.85)
+    s1 = game.for_decision(s0).choose(s0, "step_forward").child
+    s2 = game.choose(s1, "guard").child
+    return game.for_decision(s2).choose(s2, "jab").child
+
+
+def test_a_strike_launched_opens_an_answer_decision_for_a_guarding_defender():
+    game = toy_game()
+    s3 = _jab_mid_guard(game)
+    # B sees the jab after the perception delay, mid-guard: its decision, before its end.
+    assert game.side(s3) == 1 and answering(s3.b)
+    assert s3.t == pytest.approx(0.9 + RULES.perception_s) and s3.b.end == pytest.approx(1.0)
+    game.for_decision(s3)
+    assert labels(game, game.moves(s3)) == ["parry", CARRY_ON]  # defenses, or carry on
+    parried = game.choose(s3, "parry").child
+    b = parried.b
+    assert game.labels[b.label] == "parry" and b.start == pytest.approx(s3.t)
+    assert (b.x0, b.z0) == pytest.approx(position(s3.b, s3.t)[:2])  # cut where it got to
+    assert parried.a.hits == 0 and b.defenses == 1 and b.usage[game.index["parry"]] == 1
+    carried = game.choose(s3, CARRY_ON).child
+    assert carried.b[:10] == s3.b[:10] and carried.b.alert == math.inf
+    assert sum(carried.b.usage) == sum(s3.b.usage)  # no action started
+    landed = game.for_decision(carried).choose(carried, "guard").child  # 1.0: B guards on
+    assert landed.a.hits == 1 and game.labels[landed.b.label] == "head_hit"
+    # The search weighs the answer: the parry pays more than letting the jab land.
+    game.for_decision(s3)
+    assert Searcher(game, order=game.order).search(s3, 64).move.label == "parry"
+
+
+def test_no_answer_when_busy_or_when_the_strike_comes_before_the_delay():
+    game = toy_game()
+    s0 = game.start(distance=0.6)
+    # Both decide at 0.5: B's own decision comes before it could answer.
+    s1 = game.for_decision(s0).choose(s0, "jab").child
+    assert not answering(s1.b) and s1.b.alert == math.inf
+    # A defender in a strike of its own (not guard or a transition) has no answer.
+    busy = s0._replace(b=s0.b._replace(label=game.index["jab"], end=1.2))
+    s2 = game.for_decision(busy).choose(busy, "jab").child
+    assert s2.b.alert == math.inf
+    late = toy_game(perception_s=0.3)  # seen only after the jab would land
+    s3 = _jab_mid_guard(late)
+    assert not answering(s3.b)
+
+
 @pytest.mark.parametrize(("latest", "parried"), [(0.15, True), (0.05, False)])
 def test_a_defense_later_than_any_that_worked_does_not_count(latest, parried):
-    game = BoutGame(toy_library(latest=latest), (style(CFG, "short"),) * 2, RULES)
+    # Seen too late to answer mid-guard (0.65 > 0.6): B's own decision comes at 0.6.
+    rules = dataclasses.replace(RULES, perception_s=0.15)
+    game = BoutGame(toy_library(latest=latest), (style(CFG, "short"),) * 2, rules)
     s0 = game.start(distance=0.6)
     s0 = s0._replace(b=s0.b._replace(end=0.6))  # B is busy until 0.6
     s1 = game.for_decision(s0).choose(s0, "jab").child  # A: jab at 0.5, impact at 0.7
