@@ -247,6 +247,7 @@ stages:
       - planner/decide.py
       - planner/bout.py
       - planner/bouts.py
+      - planner/verdicts.py
     params:
       - planner
       - experiments

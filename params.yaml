@@ -198,6 +198,9 @@ planner:
   # answers (offense_defense delay_p10_s of the answers that worked) are 0.03-0.09 s.
   perception_s: 0.05
   counter_s: 1.0           # an attack this soon after its fighter's successful defense counters
+  # How a style models its opponent: own (its own beam at every decision ahead) or theirs
+  # (the opponent's beam at the opponent's decisions). The horizon is always the decider's.
+  opponent_model: own
   reach_m: {l_hand: 0.66, r_hand: 0.66, l_foot: 0.82, r_foot: 0.82}   # pelvis to pelvis
   reach_soft_m: 0.12       # the chance of landing falls to 0 this far beyond reach
   range_sd_m: 0.2          # F_loc: width of the preferred-range bump
@@ -236,7 +239,7 @@ bouts:
     outboxer_vs_infighter: {a: outboxer, b: infighter, seed: 2}
 
 experiments:
-  bouts: 20                # per matchup; sides alternate between bouts
+  bouts: 40                # per matchup and per point of the horizon curve; sides alternate
   seconds: 30
   seed: 1000
   matchups:
@@ -245,3 +248,7 @@ experiments:
     long_vs_long: [long, long]
     outboxer_vs_infighter: [outboxer, infighter]
     infighter_vs_infighter: [infighter, infighter]
+  # The horizon curve: horizon_style (its beam unchanged) at each horizon against the 1-s style.
+  horizons: [0.5, 1.0, 1.5, 2.0, 2.5, 3.0]
+  horizon_style: long
+  horizon_against: short

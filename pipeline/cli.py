@@ -287,7 +287,10 @@ def summary(
     exp_path = bouts_dir / "experiments.json"
     exp = json.loads(exp_path.read_text()) if exp_path.exists() else {}
     for name, c in exp.get("claims", {}).items():
-        out.print(f"experiment {name}: {'holds' if c['holds'] else 'does not hold'}")
+        figures = ", ".join(f"{k} {v}" for k, v in c.items()
+                            if k not in ("holds", "verdict", "parts", "matchups"))
+        out.print(f"experiment {name}: {'holds' if c['holds'] else 'does not hold'}: "
+                  f"{c.get('verdict', '')} ({figures})", highlight=False, soft_wrap=True)
     if exp.get("played") is False:
         out.print("experiments: not played")
     out.print(f"frames: {interim / 'frames'}/<take>.parquet; actions: {actions_path}; "
@@ -503,6 +506,7 @@ def experiments(
 ) -> None:
     """The paper's experiments: seeded bouts per matchup, the four claims checked."""
     from planner.bouts import (
+        experiment_jobs,
         experiments_frame,
         run_experiments,
         unplayable,
@@ -520,19 +524,20 @@ def experiments(
         write_experiments(unplayed_experiments(reason, doc), out)
         console.print(f"experiments: not played: {reason}", highlight=False, soft_wrap=True)
         return
-    ex = doc["experiments"]
-    total = int(ex["bouts"]) * len(ex["matchups"])
+    total = len(experiment_jobs(tables, doc, engine)[0])
     jobs = int(doc["data"]["jobs"])
     bar, advance = _stage_progress("experiments", total, "bouts")
     with bar:
         report = run_experiments(tables, doc, jobs, advance, engine)
     write_experiments(report, out)
     frame = experiments_frame(report)
-    console.print(frame[["label", "hits_mean", "defenses_mean", "first_outhits_share",
+    console.print(frame[["label", "hits_mean", "defenses_mean", "counters_mean",
+                         "first_outhits_share", "first_outhits_ci",
                          "mean_distance_m"]].to_string(index=False))
     for name, c in report["claims"].items():
-        console.print(f"{name}: {'holds' if c['holds'] else 'does not hold'} "
-                      f"({', '.join(f'{k} {v}' for k, v in c.items() if k != 'holds')})")
+        figures = ", ".join(f"{k} {v}" for k, v in c.items() if k not in ("holds", "verdict"))
+        console.print(f"{name}: {'holds' if c['holds'] else 'does not hold'}: {c['verdict']} "
+                      f"({figures})", highlight=False, soft_wrap=True)
     console.print(f"-> {out / 'experiments.json'}, {out / 'experiments.html'}")
 
 

@@ -230,6 +230,7 @@ class PlannerConfig:
     land_threshold: float = bounds(gt=0, le=1)
     perception_s: float = bounds(ge=0, le=1)
     counter_s: float = bounds(gt=0, le=10)
+    opponent_model: Literal["own", "theirs"]
     reach_m: dict[Limb, float] = bounds(gt=0)
     reach_soft_m: float = bounds(gt=0)
     range_sd_m: float = bounds(gt=0)
@@ -266,6 +267,10 @@ class ExperimentsConfig:
     seconds: float = bounds(gt=0, le=3600)
     seed: int = bounds(ge=0)
     matchups: dict[str, tuple[str, str]]
+    # The horizon curve: horizon_style at each horizon against horizon_against.
+    horizons: tuple[float, ...] | None = bounds(gt=0, optional=True)
+    horizon_style: str | None = None
+    horizon_against: str | None = None
 
 
 @dataclass(frozen=True)
@@ -436,6 +441,12 @@ def _check_cross_references(cfg: Config, source: str) -> None:
             if s not in styles:
                 raise ConfigError(f"{source}: experiments.matchups.{name}.{k}: expected one of "
                                   f"the styles {', '.join(styles)}, found {s!r}")
+    ex = cfg.experiments
+    if ex.horizons:
+        for key in ("horizon_style", "horizon_against"):
+            if getattr(ex, key) not in styles:
+                raise ConfigError(f"{source}: experiments.{key}: expected one of the styles "
+                                  f"{', '.join(styles)}, found {getattr(ex, key)!r}")
     for rig, joint_map in cfg.skeletons.items():
         for joint in joint_map:
             if joint not in CANONICAL_JOINTS:

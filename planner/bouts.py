@@ -8,7 +8,6 @@ plotly animation). Everything is written to a temporary file first and renamed.
 from __future__ import annotations
 
 import dataclasses
-import statistics
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import lru_cache
@@ -178,46 +177,103 @@ def run_bouts(curated: Path, raw: Path, out: Path, params: Mapping[str, Any],
 
 # -- the paper's experiments
 
-def _one(job: tuple[BoutSpec, str, dict[str, Any], tuple[str, str], str]) -> dict[str, Any]:
-    spec, curated, cfg, styles, engine = job
-    s = play(spec, Path(curated), cfg, engine=engine).summary
-    # Per style, not per side: sides alternate between bouts so neither performer is favoured.
-    first = "A" if spec.a == styles[0] else "B"
+Job = tuple[BoutSpec, str, dict[str, Any], tuple[str, str], str, str]
+
+
+def _one(job: Job) -> dict[str, Any]:
+    """One experiment bout's figures, per style slot (a pure function of the job)."""
+    spec, curated, cfg, styles, engine, first = job
+    bout = play(spec, Path(curated), cfg, engine=engine)
+    s = bout.summary
+    # Per style slot, not per side: the first style is on A in even bouts, on B in odd ones,
+    # so neither side (nor performer) is favoured, in same-style matchups too.
     second = "B" if first == "A" else "A"
-    return {"seed": spec.seed, "sides": {styles[0]: first, styles[1]: second},
+    after = _hits_after_step(bout.table())
+    return {"seed": spec.seed, "first_side": first,
             "hits": [s["hits"][first], s["hits"][second]],
             "defenses": [s["defenses"][first], s["defenses"][second]],
+            "counters": [s["counters"][first], s["counters"][second]],
             "attacks": [s["attacks"][first], s["attacks"][second]],
+            "hits_after_step": [after[first], after[second]],
             "mean_distance_m": s["mean_distance_m"], "nodes": s["nodes"],
             "decisions": s["decisions"]}  # no timings: the same inputs give the same bytes
+
+
+def _hits_after_step(table: pd.DataFrame) -> dict[str, int]:
+    """Per fighter: landed strikes launched within STEP_IN_S after its own step forward ended."""
+    from planner.verdicts import STEP_IN_S
+
+    out = {}
+    for f in ("A", "B"):
+        mine = table[table["fighter"] == f]
+        ends = mine.loc[mine["label"] == "step_forward", "end_t"].to_numpy()
+        landed = mine.loc[mine["hit_landed"].fillna(False).astype(bool), "start_t"].to_numpy()
+        out[f] = int(sum(bool(((t - ends >= -1e-9) & (t - ends <= STEP_IN_S)).any())
+                         for t in landed))
+    return out
+
+
+def horizon_styles(params: Mapping[str, Any]) -> dict[str, float]:
+    """The horizon curve's styles (name -> horizon): ``experiments.horizon_style`` with each
+    of ``experiments.horizons``, everything else (the beam too) unchanged."""
+    ex = params["experiments"]
+    return {f"{ex['horizon_style']}_{h:g}s": float(h) for h in ex.get("horizons") or ()}
+
+
+def experiment_jobs(curated: Path, params: Mapping[str, Any], engine: str = "compiled"
+                    ) -> tuple[list[Job], list[str], list[str]]:
+    """Every experiment bout as a job, its bout id and its group (a matchup or a point of the
+    horizon curve): ``experiments.bouts`` per group, sides alternating."""
+    cfg = dict(params["planner"])
+    ex = params["experiments"]
+    n, seconds, seed0 = int(ex["bouts"]), float(ex["seconds"]), int(ex["seed"])
+    groups = {str(k): (str(v[0]), str(v[1])) for k, v in ex["matchups"].items()}
+    curve = horizon_styles(params)
+    if curve:
+        base = cfg["styles"][ex["horizon_style"]]
+        cfg["styles"] = {**cfg["styles"], **{name: {**base, "horizon_s": h}
+                                             for name, h in curve.items()}}
+        groups.update({f"horizon_{name}": (name, str(ex["horizon_against"])) for name in curve})
+    for a, b in groups.values():
+        style(cfg, a), style(cfg, b)  # unknown styles fail before any bout is played
+    jobs_list, names, of = [], [], []
+    for name, (a, b) in groups.items():
+        for k in range(n):
+            first = "A" if k % 2 == 0 else "B"
+            sa, sb = (a, b) if first == "A" else (b, a)
+            spec = BoutSpec(f"{name}_{k:02d}", sa, sb, seconds, seed0 + k)
+            jobs_list.append((spec, str(Path(curated).resolve()), cfg, (a, b), engine, first))
+            names.append(spec.bout_id)
+            of.append(name)
+    return jobs_list, names, of
 
 
 def run_experiments(curated: Path, params: Mapping[str, Any], jobs: int = 1,
                     progress: Callable[[str], None] | None = None,
                     engine: str = "compiled") -> dict[str, Any]:
-    """``experiments.bouts`` seeded bouts per matchup (sides alternating) and the paper's
-    four claims checked against them."""
-    cfg = params["planner"]
+    """``experiments.bouts`` seeded bouts per matchup and per point of the horizon curve
+    (sides alternating), the paper's claims checked against them (planner.verdicts)."""
+    from planner.verdicts import aggregate, claims, horizon_curve
+
     ex = params["experiments"]
-    n, seconds, seed0 = int(ex["bouts"]), float(ex["seconds"]), int(ex["seed"])
-    matchups = {str(k): (str(v[0]), str(v[1])) for k, v in ex["matchups"].items()}
-    for a, b in matchups.values():
-        style(cfg, a), style(cfg, b)  # unknown styles fail before any bout is played
-    jobs_list, names = [], []
-    for name, (a, b) in matchups.items():
-        for k in range(n):
-            sa, sb = (a, b) if k % 2 == 0 else (b, a)
-            spec = BoutSpec(f"{name}_{k:02d}", sa, sb, seconds, seed0 + k)
-            jobs_list.append((spec, str(Path(curated).resolve()), dict(cfg), (a, b), engine))
-            names.append(spec.bout_id)
+    jobs_list, names, of = experiment_jobs(curated, params, engine)
     results = map_takes(_one, jobs_list, jobs=jobs, names=names, progress=progress)
     per: dict[str, Any] = {}
-    for (spec, _, _, styles, _), r in zip(jobs_list, results, strict=True):
-        name = spec.bout_id.rsplit("_", 1)[0]
-        per.setdefault(name, {"styles": list(styles), "bouts": []})["bouts"].append(r)
-    table = {name: _aggregate(m) for name, m in per.items()}
-    return {"bouts_per_matchup": n, "seconds": seconds, "matchups": table,
-            "claims": _claims(table)}
+    for job, group, r in zip(jobs_list, of, results, strict=True):
+        per.setdefault(group, {"styles": list(job[3]), "bouts": []})["bouts"].append(r)
+    table = {name: aggregate(m["styles"], m["bouts"]) for name, m in per.items()}
+    matchups = {k: v for k, v in table.items() if k in ex["matchups"]}
+    curve = {h: table[f"horizon_{name}"] for name, h in horizon_styles(params).items()}
+    report = {"bouts_per_matchup": int(ex["bouts"]), "seconds": float(ex["seconds"]),
+              "matchups": matchups, "claims": claims(matchups, int(ex["seed"]))}
+    if curve:
+        report["horizon_curve"] = {**horizon_curve(curve), "against": ex["horizon_against"],
+                                   "style": ex["horizon_style"],
+                                   "points": {f"{h:g}": table[f"horizon_{n}"]
+                                              for n, h in horizon_styles(params).items()}}
+        report["claims"]["6_horizon_pays"] = {
+            k: report["horizon_curve"][k] for k in ("horizons_s", "outhits", "holds", "verdict")}
+    return report
 
 
 def unplayed_experiments(reason: str, params: Mapping[str, Any]) -> dict[str, Any]:
@@ -227,82 +283,91 @@ def unplayed_experiments(reason: str, params: Mapping[str, Any]) -> dict[str, An
             "seconds": float(ex.get("seconds", 30)), "matchups": {}, "claims": {}}
 
 
-def _aggregate(m: dict[str, Any]) -> dict[str, Any]:
-    bouts = m["bouts"]
-    h = np.array([b["hits"] for b in bouts], dtype=float)
-    d = np.array([b["defenses"] for b in bouts], dtype=float)
-    first, second = m["styles"]
-    return {
-        "styles": m["styles"], "bouts": len(bouts),
-        "hits_mean": [round(float(x), 3) for x in h.mean(axis=0)],
-        "defenses_mean": [round(float(x), 3) for x in d.mean(axis=0)],
-        "hits_per_bout": round(float(h.sum(axis=1).mean()), 3),
-        "defenses_per_bout": round(float(d.sum(axis=1).mean()), 3),
-        "first_outhits_share": round(float(np.mean(h[:, 0] > h[:, 1])), 3),
-        "mean_distance_m": round(statistics.mean(b["mean_distance_m"] for b in bouts), 4),
-        "nodes_per_bout": round(statistics.mean(b["nodes"] for b in bouts)),
-        "label": f"{first} vs {second}",
-        "per_bout": bouts,
-    }
-
-
-def _claims(t: dict[str, Any]) -> dict[str, Any]:
-    """The paper's four findings as checks over the matchup table (None: matchup missing)."""
-    out: dict[str, Any] = {}
-    ss, ls, ll = t.get("short_vs_short"), t.get("long_vs_short"), t.get("long_vs_long")
-    oi, ii = t.get("outboxer_vs_infighter"), t.get("infighter_vs_infighter")
-    if ss:
-        out["1_short_fighters_trade_hits"] = {
-            "hits_per_bout": ss["hits_per_bout"], "defenses_per_bout": ss["defenses_per_bout"],
-            "holds": ss["hits_per_bout"] > 2 * ss["defenses_per_bout"]}
-    if ls:
-        out["2_long_outhits_short"] = {"share": ls["first_outhits_share"], "goal": 0.8,
-                                       "holds": ls["first_outhits_share"] >= 0.8}
-    if ss and ll:
-        out["3_long_pair_defends_more_hits_less"] = {
-            "long_defenses": ll["defenses_per_bout"], "short_defenses": ss["defenses_per_bout"],
-            "long_hits": ll["hits_per_bout"], "short_hits": ss["hits_per_bout"],
-            "holds": ll["defenses_per_bout"] > ss["defenses_per_bout"]
-            and ll["hits_per_bout"] < ss["hits_per_bout"]}
-    if oi and ii:
-        out["4_outboxer_keeps_distance_and_lands"] = {
-            "outboxer_distance_m": oi["mean_distance_m"],
-            "infighters_distance_m": ii["mean_distance_m"],
-            "outboxer_hits_mean": oi["hits_mean"][0],
-            "holds": oi["mean_distance_m"] > ii["mean_distance_m"] and oi["hits_mean"][0] > 0}
-    return out
-
-
 def write_experiments(report: dict[str, Any], out: Path) -> None:
-    """experiments.json and experiments.html (hits, defenses and distance per matchup)."""
-    import plotly.graph_objects as go
-    from plotly.subplots import make_subplots
-
+    """experiments.json and experiments.html: per matchup hits, defenses, counters and
+    distance with 95% error bars, the horizon curve, and each claim's verdict."""
     write_json(report, Path(out) / "experiments.json")
     if report.get("played") is False:
         with atomic_writer(Path(out) / "experiments.html") as fh:
             fh.write(_note_page("Experiments not played", report["reason"]))
         return
-    rows = list(report["matchups"].values())
+    with atomic_writer(Path(out) / "experiments.html") as fh:
+        fh.write(experiments_html(report))
+
+
+def _bars(fig: Any, rows: list[dict[str, Any]], key: str, col: int, row: int = 1) -> None:
     labels = [r["label"] for r in rows]
+    for k, name in enumerate(("first", "second")):
+        y = [r[f"{key}_mean"][k] for r in rows]
+        ci = [r[f"{key}_ci"][k] for r in rows]
+        fig.add_bar(x=labels, y=y, name=f"{name} style {key}", row=row, col=col,
+                    error_y={"type": "data", "symmetric": False,
+                             "array": [c[1] - v for c, v in zip(ci, y, strict=True)],
+                             "arrayminus": [v - c[0] for c, v in zip(ci, y, strict=True)]})
+
+
+def experiments_html(report: dict[str, Any]) -> str:
+    """The standalone page of the experiments (plotly figure and a verdict table)."""
+    from html import escape
+
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+
+    rows = list(report["matchups"].values())
+    curve = report.get("horizon_curve")
     # The template is given at construction: set later, its bytes depend on plotly's default,
     # which importing Streamlit changes.
-    fig = make_subplots(rows=1, cols=3, subplot_titles=("hits per fighter", "defenses per fighter",
-                                                        "mean distance (m)"),
-                        figure=go.Figure(layout={"template": "plotly"}))
-    for k, name in enumerate(("first", "second")):
-        fig.add_bar(x=labels, y=[r["hits_mean"][k] for r in rows], name=f"{name} style hits",
-                    row=1, col=1)
-        fig.add_bar(x=labels, y=[r["defenses_mean"][k] for r in rows],
-                    name=f"{name} style defenses", row=1, col=2)
-    fig.add_bar(x=labels, y=[r["mean_distance_m"] for r in rows], name="distance", row=1, col=3)
-    fig.update_layout(barmode="group", title=f"{report['bouts_per_matchup']} bouts of "
-                      f"{report['seconds']:g} s per matchup (sides alternate)", height=450)
-    with atomic_writer(Path(out) / "experiments.html") as fh:
-        fh.write(fig.to_html(include_plotlyjs=True, full_html=True, div_id="experiments"))
+    fig = make_subplots(rows=2, cols=3, subplot_titles=(
+        "hits per fighter", "defenses per fighter", "counters per fighter",
+        "mean distance (m)", "horizon curve: out-hit share against "
+        f"{curve['against'] if curve else '-'}", ""),
+        figure=go.Figure(layout={"template": "plotly"}))
+    _bars(fig, rows, "hits", 1)
+    _bars(fig, rows, "defenses", 2)
+    _bars(fig, rows, "counters", 3)
+    dist = [r["mean_distance_m"] for r in rows]
+    fig.add_bar(x=[r["label"] for r in rows], y=[d[0] for d in dist], name="distance",
+                row=2, col=1, error_y={"type": "data", "symmetric": False,
+                                       "array": [d[2] - d[0] for d in dist],
+                                       "arrayminus": [d[0] - d[1] for d in dist]})
+    if curve:
+        sh = curve["outhits"]
+        fig.add_scatter(x=curve["horizons_s"], y=[v[0] for v in sh], mode="lines+markers",
+                        name=f"{curve['style']} out-hits {curve['against']}", row=2, col=2,
+                        error_y={"type": "data", "symmetric": False,
+                                 "array": [v[2] - v[0] for v in sh],
+                                 "arrayminus": [v[0] - v[1] for v in sh]})
+        fig.update_xaxes(title_text="horizon (s)", row=2, col=2)
+        fig.update_yaxes(range=[0, 1.05], row=2, col=2)
+    fig.update_layout(barmode="group", height=800, title=(
+        f"{report['bouts_per_matchup']} bouts of {report['seconds']:g} s per matchup (sides "
+        f"and performers alternate); error bars: 95% intervals (t for means, Wilson for "
+        f"shares)"))
+    verdicts = "".join(
+        f"<tr><td>{escape(name)}</td><td>{'holds' if c['holds'] else 'does not hold'}</td>"
+        f"<td>{escape(c['verdict'])}</td><td><code>{escape(_figures(c))}</code></td></tr>"
+        for name, c in report["claims"].items())
+    return ("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>Experiments</title>"
+            "</head>\n<body>\n" + fig.to_html(include_plotlyjs=True, full_html=False,
+                                              div_id="experiments")
+            + "\n<h2>The paper's claims</h2>\n<table border=\"1\" cellpadding=\"4\">"
+            "<tr><th>claim</th><th>verdict</th><th>what decides it</th><th>figures</th></tr>"
+            + verdicts + "</table>\n</body></html>\n")
+
+
+def _figures(claim: dict[str, Any]) -> str:
+    import json
+
+    return json.dumps({k: v for k, v in claim.items() if k not in ("holds", "verdict")})
 
 
 def experiments_frame(report: dict[str, Any]) -> pd.DataFrame:
     """One row per matchup, for printing."""
-    return pd.DataFrame([{k: v for k, v in r.items() if k != "per_bout"}
-                         for r in report["matchups"].values()])
+    rows = []
+    for r in report["matchups"].values():
+        row = {k: v for k, v in r.items() if k != "per_bout" and not k.endswith("_ci")}
+        for k in ("hits_per_bout", "defenses_per_bout", "mean_distance_m"):
+            row[k] = r[k][0]
+        row["first_outhits_ci"] = r["first_outhits"][1:]
+        rows.append(row)
+    return pd.DataFrame(rows)

@@ -478,18 +478,21 @@ class BoutGame:
         if not keep.any() and not cand.answer:
             keep[:] = True  # a fighter always has a move (an answering one: carrying on)
         idx = np.flatnonzero(keep)
-        width = self.beam_width(sum(state.a.usage) + sum(state.b.usage))
+        width = self.beam_width(sum(state.a.usage) + sum(state.b.usage), side)
         if len(idx) > width:
             score = cand.rank[idx]
             idx = np.sort(idx[np.lexsort((idx, -score))[:width]])
         return idx.tolist()
 
-    def beam_width(self, ply: int) -> int:
+    def beam_width(self, ply: int, side: int | None = None) -> int:
         """Moves kept at the decision ``ply - ply0`` decisions after the searched one
         (the deciding style's ``beam`` lists the widths ply by ply; the last one holds after).
         Every decision adds one to a usage count and forced reactions add none, so the ply is
-        the state's own."""
+        the state's own. ``opponent_model`` "theirs": at ``side``'s decisions, its own style's
+        widths (the deciding fighter models its opponent searching as the opponent would)."""
         beam = self.beam
+        if side is not None and self.rules.opponent_model == "theirs":
+            beam = self.styles[side].beam
         return beam[min(max(ply - self.ply0, 0), len(beam) - 1)]
 
     def _move(self, state: State, side: int, cand: _Candidates, i: int) -> Move:

@@ -42,7 +42,7 @@ M_BRIDGE, M_DURATION, M_DX, M_DZ, M_DYAW, M_IMPACT, M_REACH, M_DAMAGE = range(8)
 S_HORIZON, S_RANGE, S_WL, S_WF, S_WC = range(5)
 # rules[field]
 (R_MIN_SEP, R_MIN_SEP_SQ, R_MAX_TURN, R_COS_BACK, R_LAND, R_REACH_SOFT, R_RANGE_SD, R_FACE,
- R_OVERLAP, R_DURATION_COST, R_USAGE_COST, R_PERCEPTION) = range(12)
+ R_OVERLAP, R_DURATION_COST, R_USAGE_COST, R_PERCEPTION, R_THEIRS) = range(13)
 # cand[ply, j, field]: one decision's candidates; the last j of each ply is carrying on
 C_END, C_EX, C_EZ, C_EYAW, C_D, C_COS, C_GAIN, C_RANK, C_IMPACT = range(9)
 N_CAND = 9
@@ -433,17 +433,18 @@ def play(stack, ply: int, side: int, j: int, g, cand, meta, n_labels: int) -> No
 def expand(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
     """The moves of stack[ply] (candidate indices in label order) into moves[ply]."""
     stack, cand, meta, moves, keep = w[0], w[1], w[2], w[3], w[5]
-    beam = g[9]
+    beam, rules = g[9], g[10]
     row = stack[ply]
     side = side_of(row)
     n_labels = (stack.shape[1] - USAGE) // 2
     n = candidates(row, side, g, cand, meta, ply, n_labels)
     root = int(ctl[CTL_ROOT_SIDE])
+    who = side if rules[R_THEIRS] != 0.0 else root  # whose widths (opponent_model)
     taken = 0.0  # decisions taken since the searched one (BoutGame.beam_width)
     for i in range(USAGE, row.shape[0]):
         taken += row[i]
     dec = int(taken - ctl[CTL_PLY0])
-    width = beam[root, min(max(dec, 0), beam.shape[1] - 1)]
+    width = beam[who, min(max(dec, 0), beam.shape[1] - 1)]
     return screen(row, side, g, cand, meta, ply, n, width, keep, moves[ply])
 
 

@@ -56,6 +56,9 @@ class Rules:
     table_entries: int  # the compiled engine's transposition table (rounded up to 2**k)
     perception_s: float  # a strike's launch to the defender's answer decision
     counter_s: float  # an attack this soon after its fighter's successful defense: a counter
+    # How the decider models its opponent's search: "own" (its own beam at every decision)
+    # or "theirs" (the opponent's beam at the opponent's decisions); the horizon is its own.
+    opponent_model: str
     deepen: bool = True  # iterative deepening under the node budget (always under a time limit)
 
 
@@ -68,6 +71,16 @@ def _number(where: str, value: Any, *, positive: bool = False) -> float:
     if positive and value <= 0:
         raise StyleError(f"{where} must be > 0, got {value!r}")
     return float(value)
+
+
+OPPONENT_MODELS = ("own", "theirs")
+
+
+def _choice(where: str, value: Any, options: tuple[str, ...]) -> str:
+    if value not in options:
+        raise StyleError(f"params.yaml: {where} must be one of {', '.join(options)}, "
+                         f"got {value!r}")
+    return str(value)
 
 
 def _flag(where: str, value: Any) -> bool:
@@ -149,5 +162,7 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
                                   positive=True)),
         perception_s=num("perception_s"),
         counter_s=num("counter_s", True),
+        opponent_model=_choice("planner.opponent_model", cfg.get("opponent_model", "own"),
+                               OPPONENT_MODELS),
         deepen=_flag("planner.budget.deepen", budget.get("deepen", True)),
     )

@@ -207,16 +207,26 @@ def test_bad_input_is_a_clear_error(data, tmp_path):
 
 
 def test_experiments_report_each_matchup_and_the_claims(data):
-    params = {**PARAMS, "experiments": {**PARAMS["experiments"], "bouts": 2, "seconds": 4}}
+    params = {**PARAMS, "experiments": {**PARAMS["experiments"], "bouts": 2, "seconds": 4,
+                                        "horizons": [0.5, 1.5]}}
     report = run_experiments(data / "curated", params, jobs=2)
     assert set(report["matchups"]) == set(PARAMS["experiments"]["matchups"])
     for m in report["matchups"].values():
         assert m["bouts"] == 2 and len(m["per_bout"]) == 2
-        if m["styles"][0] != m["styles"][1]:  # sides alternate between bouts
-            assert {b["sides"][m["styles"][0]] for b in m["per_bout"]} == {"A", "B"}
-    assert set(report["claims"]) == {"1_short_fighters_trade_hits", "2_long_outhits_short",
+        # sides (and so performers) alternate between bouts, in same-style matchups too
+        assert [b["first_side"] for b in m["per_bout"]] == ["A", "B"]
+        share, lo, hi = m["first_outhits"]
+        assert lo <= share <= hi and 0 <= lo and hi <= 1
+        mean, lo, hi = m["hits_per_bout"]
+        assert lo <= mean <= hi
+    assert set(report["claims"]) == {"1_short_pair_trades_the_most_hits", "2_long_beats_short",
                                      "3_long_pair_defends_more_hits_less",
-                                     "4_outboxer_keeps_distance_and_lands"}
+                                     "4_outboxer_keeps_distance_and_steps_in",
+                                     "5_same_style_sides_even", "6_horizon_pays"}
+    assert all(isinstance(c["holds"], bool) and c["verdict"] for c in report["claims"].values())
+    curve = report["horizon_curve"]
+    assert curve["horizons_s"] == [0.5, 1.5] and curve["against"] == "short"
+    assert len(curve["points"]["1.5"]["per_bout"]) == 2
     again = run_experiments(data / "curated", params, jobs=1)
     assert again == report  # the same bouts whatever the number of processes
 

@@ -1,0 +1,63 @@
+"""The experiments' statistics: intervals, permutation tests and the claims' verdicts."""
+
+from __future__ import annotations
+
+import pytest
+
+from planner.verdicts import aggregate, claims, horizon_curve, mean_ci, permutation_p, wilson
+
+
+def test_wilson_interval_matches_the_textbook_formula():
+    share, lo, hi = wilson(9, 10)
+    assert share == 0.9 and lo == pytest.approx(0.596, abs=1e-3) and hi == pytest.approx(
+        0.982, abs=1e-3)
+    assert wilson(0, 40)[1] == 0.0 and wilson(40, 40)[2] == 1.0
+
+
+def test_mean_interval_widens_with_spread_and_narrows_with_count():
+    narrow, wide = mean_ci([4, 5, 6] * 10), mean_ci([0, 5, 10] * 10)
+    assert narrow[0] == wide[0] == 5.0
+    assert wide[2] - wide[1] > narrow[2] - narrow[1] > 0
+    assert mean_ci([3.0])[1:] == [3.0, 3.0]
+
+
+def test_permutation_test_tells_a_real_difference_from_none():
+    assert permutation_p([5, 6, 7, 6, 5, 7] * 3, [1, 2, 3, 2, 1, 3] * 3, "greater", 0) < 0.01
+    assert permutation_p([1, 2, 3] * 6, [1, 2, 3] * 6, "greater", 0) > 0.3
+
+
+def _bout(k, hits, defenses=(0, 0), counters=(0, 0), after=(0, 0), distance=1.0):
+    return {"seed": k, "first_side": "A" if k % 2 == 0 else "B", "hits": list(hits),
+            "defenses": list(defenses), "counters": list(counters),
+            "hits_after_step": list(after), "attacks": [9, 9],
+            "mean_distance_m": distance, "nodes": 10, "decisions": 5}
+
+
+def test_claims_read_the_figures_they_name():
+    n = 20
+    ss = aggregate(("short", "short"), [_bout(k, (6, 5 + k % 2), (1, 1)) for k in range(n)])
+    ll = aggregate(("long", "long"), [_bout(k, (2, 2), (3, 4)) for k in range(n)])
+    ls = aggregate(("long", "short"), [_bout(k, (6, 2), (3, 1), (2, 0)) for k in range(n)])
+    table = {"short_vs_short": ss, "long_vs_long": ll, "long_vs_short": ls}
+    got = claims(table, seed=1)
+    assert got["1_short_pair_trades_the_most_hits"]["holds"]
+    assert got["2_long_beats_short"]["holds"] and ls["first_outhits"][0] == 1.0
+    assert got["3_long_pair_defends_more_hits_less"]["holds"]
+    # short vs short: A's 6 against B's 5 or 6, sides alternating: neither side 40-60%
+    sides = got["5_same_style_sides_even"]["matchups"]["short_vs_short"]
+    assert sides["a_outhits"][0] == 0.5 and sides["b_outhits"][0] == 0.0
+    assert not got["5_same_style_sides_even"]["holds"]
+    weak = aggregate(("long", "short"), [_bout(k, (3, 2), (3, 1), (2, 0)) for k in range(n)])
+    assert not claims({**table, "long_vs_short": weak}, 1)["2_long_beats_short"]["holds"]
+
+
+def test_horizon_curve_must_rise_and_end_high():
+    def point(wins):
+        return aggregate(("x", "short"), [_bout(k, (3, 1) if k < wins else (1, 3))
+                                          for k in range(40)])
+    rising = horizon_curve({0.5: point(10), 1.0: point(20), 3.0: point(38)})
+    assert rising["rising"] and rising["holds"] and rising["horizons_s"] == [0.5, 1.0, 3.0]
+    falling = horizon_curve({0.5: point(30), 1.0: point(5), 3.0: point(38)})
+    assert not falling["rising"] and not falling["holds"]
+    low = horizon_curve({0.5: point(10), 3.0: point(30)})
+    assert low["rising"] and not low["holds"]
