@@ -201,6 +201,11 @@ planner:
   # How a style models its opponent: own (its own beam at every decision ahead) or theirs
   # (the opponent's beam at the opponent's decisions). The horizon is always the decider's.
   opponent_model: own
+  # How the planner models a strike's outcome: threshold (it lands, and cuts, when its chance
+  # is >= land_threshold) or chance (inside chance_band the search takes the expected value
+  # over landing and missing; outside it, the threshold).
+  landing_model: threshold
+  chance_band: [0.1, 0.9]
   reach_m: {l_hand: 0.66, r_hand: 0.66, l_foot: 0.82, r_foot: 0.82}   # pelvis to pelvis
   reach_soft_m: 0.12       # the chance of landing falls to 0 this far beyond reach
   range_sd_m: 0.2          # F_loc: width of the preferred-range bump

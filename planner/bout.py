@@ -75,6 +75,7 @@ class _World(BoutGame):
     def __init__(self, *args: Any, rng: np.random.Generator, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.outcome = lambda p: bool(rng.random() < p)
+        self.band = None  # the world draws every outcome
         self.events: list[tuple[int, float, bool, bool, Body]] = []
         self.defended: list[tuple[int, float]] = []  # (side, time) of every defense that counted
 

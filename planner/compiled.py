@@ -22,7 +22,7 @@ from planner.packed import pack_game, pack_state
 from planner.styles import Rules, Style
 
 _MAX_DEPTH = 64  # decisions, as the reference
-_PLIES = _MAX_DEPTH + 2
+_PLIES = 2 * _MAX_DEPTH + 2  # decisions and the chance nodes between them
 
 
 @dataclass(frozen=True)
@@ -69,7 +69,7 @@ class CompiledPlanner:
                        np.zeros(size, dtype=np.int64), np.zeros(size),
                        np.zeros(size, dtype=np.int64), np.zeros(size, dtype=np.int64))
         self._ctr = np.zeros(kernel.N_COUNTERS, dtype=np.int64)
-        self._frames = (np.zeros((_PLIES, 5)), np.zeros((_PLIES, 6), dtype=np.int64),
+        self._frames = (np.zeros((_PLIES, 6)), np.zeros((_PLIES, 6), dtype=np.int64),
                         np.zeros(_PLIES, dtype=np.uint64))
         self._n = n
 

@@ -282,6 +282,10 @@ class BoutGame:
         self.beam = styles[0].beam
         self.horizon_end = INF
         self.outcome: Outcome = lambda p: p >= rules.land_threshold
+        # landing_model "chance": a strike whose chance lies inside chance_band is a chance
+        # node of the search (land or miss, weighted by the chance); outside it, the threshold.
+        # The world (planner.bout) draws every outcome instead: no chance nodes there.
+        self.band = rules.chance_band if rules.landing_model == "chance" else None
 
     def _choices_table(self, side: int) -> dict[int, _Choices]:
         out = {}
@@ -547,24 +551,51 @@ class BoutGame:
         return geom * (1.0 - stop), geom
 
     def _advance(self, state: State) -> State:
-        """Resolve every strike that lands before the next decision, in time order."""
+        """Resolve every strike that lands before the next decision, in time order (under
+        the chance model, up to the first whose outcome is a chance node)."""
         while True:
-            a, b = state.a, state.b
-            t_dec = min(due(a), due(b))
-            ti = min(a.impact, b.impact)
-            if ti > t_dec or ti == INF:
+            pending = self._pending(state)
+            if pending is None:
                 return state
-            side = 0 if a.impact <= b.impact else 1
+            side, ti, p = pending
+            if self.band is not None and self.band[0] < p < self.band[1]:
+                return state
             state = self._resolve(state, side, ti)
 
-    def _resolve(self, state: State, side: int, ti: float) -> State:
+    def _pending(self, state: State) -> tuple[int, float, float] | None:
+        """(attacker side, impact time, chance) of the strike due before the next decision."""
+        a, b = state.a, state.b
+        t_dec = min(due(a), due(b))
+        ti = min(a.impact, b.impact)
+        if ti > t_dec or ti == INF:
+            return None
+        side = 0 if a.impact <= b.impact else 1
+        attacker = state[side]
+        p, _ = self._chance(attacker, state[1 - side], self.kinds[side][attacker.label], ti)
+        return side, ti, p
+
+    def chances(self, state: State) -> list[tuple[float, State]]:
+        """A chance node's outcomes (probability, state at the next decision or chance
+        node): the pending strike lands, or it misses; [] when ``state`` is no chance node."""
+        if self.band is None:
+            return []
+        pending = self._pending(state)
+        if pending is None or not self.band[0] < pending[2] < self.band[1]:
+            return []
+        side, ti, p = pending
+        return [(p, self._advance(self._resolve(state, side, ti, True))),
+                (1.0 - p, self._advance(self._resolve(state, side, ti, False)))]
+
+    def _resolve(self, state: State, side: int, ti: float,
+                 landed: bool | None = None) -> State:
         attacker, victim = state[side], state[1 - side]
         kind = self.kinds[side][attacker.label]
         p, geom = self._chance(attacker, victim, kind, ti)
         dmg = kind.damage
         gain_att = self.styles[side].wf * p * dmg
         gain_def = self.styles[1 - side].wf * (geom - p) * dmg  # avoided by the defense
-        landed = p > 0.0 and self.outcome(p)
+        if landed is None:
+            landed = p > 0.0 and self.outcome(p)
         attacker = attacker._replace(impact=INF, hits=attacker.hits + landed)
         reacting = self.kinds[1 - side][victim.label].category == "reaction"
         if landed and not reacting:  # cut the victim: a forced reaction, its strike cancelled

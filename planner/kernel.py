@@ -42,7 +42,8 @@ M_BRIDGE, M_DURATION, M_DX, M_DZ, M_DYAW, M_IMPACT, M_REACH, M_DAMAGE = range(8)
 S_HORIZON, S_RANGE, S_WL, S_WF, S_WC = range(5)
 # rules[field]
 (R_MIN_SEP, R_MIN_SEP_SQ, R_MAX_TURN, R_COS_BACK, R_LAND, R_REACH_SOFT, R_RANGE_SD, R_FACE,
- R_OVERLAP, R_DURATION_COST, R_USAGE_COST, R_PERCEPTION, R_THEIRS) = range(13)
+ R_OVERLAP, R_DURATION_COST, R_USAGE_COST, R_PERCEPTION, R_THEIRS, R_CHANCE, R_CHANCE_LO,
+ R_CHANCE_HI) = range(16)
 # cand[ply, j, field]: one decision's candidates; the last j of each ply is carrying on
 C_END, C_EX, C_EZ, C_EYAW, C_D, C_COS, C_GAIN, C_RANK, C_IMPACT = range(9)
 N_CAND = 9
@@ -227,15 +228,49 @@ def resolve(row, side: int, ti: float, landed_by, g) -> bool:  # type: ignore[no
 
 
 @njit(cache=True)
-def advance(row, g) -> None:  # type: ignore[no-untyped-def]
-    """Resolve every strike that lands before the next decision, in time order (model)."""
+def pending(row, g):  # type: ignore[no-untyped-def]
+    """(attacker side, impact time, chance) of the strike due before the next decision
+    (BoutGame._pending); side -1: none."""
+    kind, answer, latest, rules = g[0], g[5], g[6], g[10]
     a, b = BODY, BODY + BODY_WIDTH
+    t_dec = min(_due(row, a), _due(row, b))
+    ti = min(row[a + IMPACT], row[b + IMPACT])
+    if ti > t_dec or ti == INF:
+        return -1, 0.0, 0.0
+    side = 0 if row[a + IMPACT] <= row[b + IMPACT] else 1
+    att, vic = BODY + BODY_WIDTH * side, BODY + BODY_WIDTH * (1 - side)
+    p, _ = _chance(row, att, vic, kind[side, int(row[att + LABEL]), K_REACH], ti, answer,
+                   latest, rules[R_REACH_SOFT])
+    return side, ti, p
+
+
+@njit(cache=True)
+def _chancy(p: float, rules) -> bool:  # type: ignore[no-untyped-def]
+    """Whether a strike of chance ``p`` is a chance node (landing_model "chance")."""
+    return rules[R_CHANCE] != 0.0 and rules[R_CHANCE_LO] < p < rules[R_CHANCE_HI]
+
+
+@njit(cache=True)
+def advance(row, g) -> None:  # type: ignore[no-untyped-def]
+    """Resolve every strike that lands before the next decision, in time order, up to the
+    first that is a chance node (BoutGame._advance)."""
     while True:
-        t_dec = min(_due(row, a), _due(row, b))
-        ti = min(row[a + IMPACT], row[b + IMPACT])
-        if ti > t_dec or ti == INF:
+        side, ti, p = pending(row, g)
+        if side < 0 or _chancy(p, g[10]):
             return
-        resolve(row, 0 if row[a + IMPACT] <= row[b + IMPACT] else 1, ti, -1.0, g)
+        resolve(row, side, ti, -1.0, g)
+
+
+@njit(cache=True)
+def chance_play(stack, ply: int, k: int, g) -> None:  # type: ignore[no-untyped-def]
+    """Outcome ``k`` (0: lands, 1: misses) of stack[ply]'s pending strike into stack[ply + 1]
+    (BoutGame.chances)."""
+    src, dst = stack[ply], stack[ply + 1]
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+    side, ti, _ = pending(dst, g)
+    resolve(dst, side, ti, 0.0 if k == 0 else 1.0, g)
+    advance(dst, g)
 
 
 @njit(cache=True)
@@ -548,8 +583,23 @@ def _terminal(row, ctl) -> bool:  # type: ignore[no-untyped-def]
 
 # Frames of the searches, one per ply: written as loops over these rather than as recursive
 # functions, because numba's cache reloads recursive functions into a crash.
-F_ALPHA, F_BETA, F_A0, F_B0, F_BEST = range(5)  # ff[ply, field] (float64)
+F_ALPHA, F_BETA, F_A0, F_B0, F_BEST, F_P = range(6)  # ff[ply, field] (float64)
+CHANCE = 2  # fi[ply, I_SIDE] of a chance node (F_BEST: the expected value so far)
 I_DEPTH, I_K, I_COUNT, I_BEST_AT, I_CUTS0, I_SIDE = range(6)  # fi[ply, field] (int64)
+
+
+@njit(cache=True)
+def _chance_frame(g, fr, row, ply: int, depth: int) -> bool:  # type: ignore[no-untyped-def]
+    """Set up a chance node's frame if stack[ply] is one (its two outcomes, same depth)."""
+    if g[10][R_CHANCE] == 0.0:
+        return False
+    side, _, p = pending(row, g)
+    if side < 0 or not _chancy(p, g[10]):
+        return False
+    ff, fi = fr[0], fr[1]
+    fi[ply, I_DEPTH], fi[ply, I_K], fi[ply, I_COUNT], fi[ply, I_SIDE] = depth, 0, 2, CHANCE
+    ff[ply, F_BEST], ff[ply, F_P] = 0.0, p
+    return True
 
 
 @njit(cache=True)
@@ -558,6 +608,8 @@ def _mm_enter(w, g, ctl, ctr, fr, ply: int, depth: int):  # type: ignore[no-unty
     ff, fi = fr[0], fr[1]
     ctr[N_NODES] += 1
     row = w[0][ply]
+    if _chance_frame(g, fr, row, ply, depth):
+        return False, 0.0
     if depth == 0 or _terminal(row, ctl):
         ctr[N_LEAVES] += 1
         if ply > ctr[N_DEEPEST]:
@@ -585,8 +637,12 @@ def minimax(w, g, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped
     while True:
         k, count, side = fi[ply, I_K], fi[ply, I_COUNT], fi[ply, I_SIDE]
         if k < count:
-            play(stack, ply, side, moves[ply, k], g, w[1], w[2], n_labels)
-            leaf, value = _mm_enter(w, g, ctl, ctr, fr, ply + 1, fi[ply, I_DEPTH] - 1)
+            if side == CHANCE:
+                chance_play(stack, ply, k, g)
+                leaf, value = _mm_enter(w, g, ctl, ctr, fr, ply + 1, fi[ply, I_DEPTH])
+            else:
+                play(stack, ply, side, moves[ply, k], g, w[1], w[2], n_labels)
+                leaf, value = _mm_enter(w, g, ctl, ctr, fr, ply + 1, fi[ply, I_DEPTH] - 1)
             if not leaf:
                 ply += 1
                 continue
@@ -597,7 +653,9 @@ def minimax(w, g, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped
                 return value
             ply -= 1
             k, side = fi[ply, I_K], fi[ply, I_SIDE]
-        if (side == 0 and value > ff[ply, F_BEST]) or (side == 1 and value < ff[ply, F_BEST]):
+        if side == CHANCE:
+            ff[ply, F_BEST] += (ff[ply, F_P] if k == 0 else 1.0 - ff[ply, F_P]) * value
+        elif (side == 0 and value > ff[ply, F_BEST]) or (side == 1 and value < ff[ply, F_BEST]):
             ff[ply, F_BEST], fi[ply, I_BEST_AT] = value, k
         fi[ply, I_K] = k + 1
 
@@ -611,6 +669,8 @@ def _enter(w, g, t, ctl, ctr, fr, ply: int, depth: int, alpha: float, beta: floa
     if _tick(ctr, ctl):
         return False, 0.0
     row = stack[ply]
+    if _chance_frame(g, fr, row, ply, depth):
+        return True, 0.0
     term = _terminal(row, ctl)
     if term or depth == 0:
         ctr[N_LEAVES] += 1
@@ -658,7 +718,15 @@ def root(w, g, t, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped
     ply = 0
     while True:
         k, count, side = fi[ply, I_K], fi[ply, I_COUNT], fi[ply, I_SIDE]
-        if k < count:  # search the next move
+        if k < count and side == CHANCE:  # an outcome, searched with the full window
+            chance_play(stack, ply, k, g)
+            pushed, value = _enter(w, g, t, ctl, ctr, fr, ply + 1, fi[ply, I_DEPTH], -INF, INF)
+            if ctr[N_OUT] != 0:
+                return 0.0
+            if pushed:
+                ply += 1
+                continue
+        elif k < count:  # search the next move
             a = order[ply, k]
             play(stack, ply, side, moves[ply, a], g, w[1], w[2], n_labels)
             alpha, beta = ff[ply, F_ALPHA], ff[ply, F_BETA]
@@ -683,7 +751,7 @@ def root(w, g, t, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped
                     _store(t, keys[0], ctr[N_GEN], fi[0, I_DEPTH], best, EXACT, best_at)
                 w[6][0] = best_at
                 return best
-            if use_table:
+            if use_table and side != CHANCE:
                 flag = EXACT
                 if best <= ff[ply, F_A0]:
                     flag = UPPER
@@ -695,6 +763,10 @@ def root(w, g, t, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped
             value = best
             ply -= 1
             k, count, side = fi[ply, I_K], fi[ply, I_COUNT], fi[ply, I_SIDE]
+        if side == CHANCE:  # outcome k is worth ``value``
+            ff[ply, F_BEST] += (ff[ply, F_P] if k == 0 else 1.0 - ff[ply, F_P]) * value
+            fi[ply, I_K] = k + 1
+            continue
         # the move at order[ply, k] is worth ``value``
         a = order[ply, k]
         best, best_at = ff[ply, F_BEST], fi[ply, I_BEST_AT]

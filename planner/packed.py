@@ -42,7 +42,7 @@ class PackedGame:
     reaction: np.ndarray  # (2, n) int64: the reaction a strike of this label forces
     style: np.ndarray  # (2, 5) float64
     beam: np.ndarray  # (2, b) int64, padded with the last width
-    rules: np.ndarray  # (13,) float64
+    rules: np.ndarray  # (16,) float64
 
     @property
     def arrays(self) -> tuple[np.ndarray, ...]:
@@ -88,7 +88,8 @@ def pack_game(game: BoutGame) -> PackedGame:
     rules = np.array([r.min_separation_m, r.min_separation_m ** 2, r.max_turn_rad,
                       game._cos_back, r.land_threshold, r.reach_soft_m, r.range_sd_m,
                       r.face_weight, r.overlap_penalty, r.duration_cost, r.usage_cost,
-                      r.perception_s, float(r.opponent_model == "theirs")])
+                      r.perception_s, float(r.opponent_model == "theirs"),
+                      float(r.landing_model == "chance"), *r.chance_band])
     return PackedGame(tuple(game.labels), kind, succ, n_succ, move, any_strike,
                       game._answer.copy(), game._latest.copy(), reaction, style, beam, rules)
 

@@ -33,6 +33,13 @@ class Game(Protocol[S, M]):
     def key(self, state: S) -> Hashable: ...
 
 
+def _chances(game: object, state: S) -> Sequence[tuple[float, S]]:
+    """A chance node's (probability, outcome) pairs; [] for a decision or a leaf (games
+    without chance nodes need not define ``chances``)."""
+    chances = getattr(game, "chances", None)
+    return chances(state) if chances is not None else []
+
+
 @dataclass
 class SearchStats:
     nodes: int = 0  # nodes visited
@@ -70,6 +77,9 @@ def minimax(game: Game[S, M], state: S, depth: int) -> Result[M]:
 
     def rec(s: S, d: int) -> tuple[float, M | None]:
         stats.nodes += 1
+        outcomes = _chances(game, s)
+        if outcomes:  # expected value; a chance node takes no decision of the depth
+            return sum(p * rec(c, d)[0] for p, c in outcomes), None
         if d == 0 or game.is_terminal(s):
             stats.leaves += 1
             stats.depth = max(stats.depth, depth - d)
@@ -208,6 +218,9 @@ class Searcher(Generic[S, M]):
     def _ab(self, state: S, depth: int, alpha: float, beta: float) -> float:
         self._tick()
         game = self.game
+        outcomes = _chances(game, state)
+        if outcomes:  # expected value, each outcome searched with the full window
+            return sum(p * self._ab(c, depth, -math.inf, math.inf) for p, c in outcomes)
         if game.is_terminal(state):
             self._stats.leaves += 1
             return game.value(state)

@@ -59,6 +59,8 @@ class Rules:
     # How the decider models its opponent's search: "own" (its own beam at every decision)
     # or "theirs" (the opponent's beam at the opponent's decisions); the horizon is its own.
     opponent_model: str
+    landing_model: str  # "threshold" or "chance" (chance nodes inside chance_band)
+    chance_band: tuple[float, float]
     deepen: bool = True  # iterative deepening under the node budget (always under a time limit)
 
 
@@ -74,6 +76,15 @@ def _number(where: str, value: Any, *, positive: bool = False) -> float:
 
 
 OPPONENT_MODELS = ("own", "theirs")
+LANDING_MODELS = ("threshold", "chance")
+
+
+def _band(value: Any) -> tuple[float, float]:
+    if (not isinstance(value, list | tuple) or len(value) != 2
+            or not 0 <= _number("planner.chance_band", value[0]) <= value[1] <= 1):
+        raise StyleError(f"params.yaml: planner.chance_band must be [low, high] with "
+                         f"0 <= low <= high <= 1, got {value!r}")
+    return float(value[0]), float(value[1])
 
 
 def _choice(where: str, value: Any, options: tuple[str, ...]) -> str:
@@ -164,5 +175,8 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
         counter_s=num("counter_s", True),
         opponent_model=_choice("planner.opponent_model", cfg.get("opponent_model", "own"),
                                OPPONENT_MODELS),
+        landing_model=_choice("planner.landing_model", cfg.get("landing_model", "threshold"),
+                              LANDING_MODELS),
+        chance_band=_band(cfg.get("chance_band", [0.0, 1.0])),
         deepen=_flag("planner.budget.deepen", budget.get("deepen", True)),
     )

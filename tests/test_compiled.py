@@ -82,6 +82,27 @@ def test_same_value_and_move_as_the_reference(lib, states, answers, horizon, bea
             assert fast_mm.value == pytest.approx(mm.value, abs=1e-9)
 
 
+@pytest.mark.parametrize(("horizon", "beam"), [(1.0, (6, 4, 2, 1)), (2.0, (6, 4, 2, 2))])
+def test_chance_nodes_give_the_same_expected_values_in_both_engines(lib, states, answers,
+                                                                    horizon, beam):
+    rules = dataclasses.replace(RULES, landing_model="chance")
+    st = dataclasses.replace(style(CFG, "short"), horizon_s=horizon, beam=beam)
+    game, fast = BoutGame(lib, (st, st), rules), CompiledPlanner(lib, (st, st), rules)
+    threshold = CompiledPlanner(lib, (st, st), RULES)
+    differs = 0
+    for s in states[:6] + answers[:2]:
+        game.for_decision(s)
+        want, mm = Searcher(game, order=game.order).search(s, 64), minimax(game, s, 64)
+        assert want.value == pytest.approx(mm.value, abs=1e-9)  # alpha-beta over chance nodes
+        got, got_mm = fast.run(s, nodes=0, deepening=False), fast.run(s, search="minimax")
+        assert got.value == pytest.approx(want.value, abs=1e-9) and got.label == want.move.label
+        assert (got.nodes, got.cutoffs, got.table_hits) == (
+            want.stats.nodes, want.stats.cutoffs, want.stats.table_hits)
+        assert got_mm.nodes == mm.stats.nodes and got_mm.label == mm.move.label
+        differs += threshold.run(s, nodes=0, deepening=False).value != pytest.approx(got.value)
+    assert differs  # the expected value over landing and missing is another model
+
+
 def test_decisions_under_the_budget_match_the_reference_exactly(lib, states, answers):
     styles = (style(CFG, "long"), style(CFG, "short"))
     ref, fast = Planner(lib, styles, RULES), make_planner(lib, styles, RULES)
