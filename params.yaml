@@ -227,13 +227,14 @@ planner:
   budget: {nodes: 20000, seconds: 0, deepen: false, table_entries: 262144}
   # A style: horizon (s), preferred range (m, pelvis to pelvis), the objective's weights, and
   # beam: the moves kept at each decision ahead after pruning (best immediate effect first;
-  # the last width holds after). Short horizons search wide, long ones narrow, in about the
-  # same time per decision.
+  # the last width holds after). No line ends in a width-1 (greedy) rollout: every tail is 2
+  # or more. The long style looks further and wider: README "Foresight, measured" says what
+  # each of the two does.
   styles:
-    short: {horizon_s: 1.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0, beam: [6, 4, 2, 1]}
-    long: {horizon_s: 3.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0, beam: [6, 4, 2, 1]}
-    outboxer: {horizon_s: 2.0, range_m: 1.25, wl: 1.5, wf: 0.7, wc: 1.0, beam: [6, 4, 2, 1]}
-    infighter: {horizon_s: 2.0, range_m: 0.7, wl: 0.8, wf: 1.5, wc: 0.6, beam: [6, 4, 2, 1]}
+    short: {horizon_s: 1.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0, beam: [6, 4, 2, 2]}
+    long: {horizon_s: 3.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0, beam: [12, 8, 4, 2]}
+    outboxer: {horizon_s: 2.0, range_m: 1.25, wl: 1.5, wf: 0.7, wc: 1.0, beam: [8, 6, 3, 2]}
+    infighter: {horizon_s: 2.0, range_m: 0.7, wl: 0.8, wf: 1.5, wc: 0.6, beam: [8, 6, 3, 2]}
 
 # Bouts the `bouts` stage generates (each into data/bouts/<id>/) and the paper's experiments.
 bouts:
@@ -253,7 +254,8 @@ experiments:
     long_vs_long: [long, long]
     outboxer_vs_infighter: [outboxer, infighter]
     infighter_vs_infighter: [infighter, infighter]
-  # The horizon curve: horizon_style (its beam unchanged) at each horizon against the 1-s style.
+  # The horizon curve: horizon_style (its beam unchanged) at each horizon against the 1-s
+  # style; horizon_style short: the two differ in the horizon alone.
   horizons: [0.5, 1.0, 1.5, 2.0, 2.5, 3.0]
-  horizon_style: long
+  horizon_style: short
   horizon_against: short

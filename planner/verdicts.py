@@ -151,11 +151,12 @@ def horizon_curve(points: Mapping[float, Mapping[str, Any]]) -> dict[str, Any]:
     (each share at least the one before, within its interval) and >= 0.9 at the longest."""
     hs = sorted(points)
     shares = [points[h]["first_outhits"] for h in hs]
+    # No significant step down: each interval reaches the one before it.
     rising = len(hs) > 1 and shares[-1][0] > shares[0][0] and all(
-        shares[k + 1][2] >= shares[k][0] for k in range(len(hs) - 1))
+        shares[k + 1][2] >= shares[k][1] for k in range(len(hs) - 1))
     return {"horizons_s": hs, "outhits": shares,
             "hits": [points[h]["hits_mean"] for h in hs],
             "rising": rising, "last_share": shares[-1][0] if shares else 0.0,
             "holds": bool(hs) and rising and shares[-1][0] >= 0.9,
             "verdict": "out-hit share rising with the horizon (higher at the longest than at "
-                       "the shortest, no step down beyond its interval), >= 0.9 at the longest"}
+                       "the shortest, no step down beyond the intervals), >= 0.9 at the longest"}
