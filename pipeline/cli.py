@@ -288,7 +288,7 @@ def summary(
     exp = json.loads(exp_path.read_text()) if exp_path.exists() else {}
     for name, c in exp.get("claims", {}).items():
         figures = ", ".join(f"{k} {v}" for k, v in c.items()
-                            if k not in ("holds", "verdict", "parts", "matchups"))
+                            if k not in ("holds", "verdict"))
         out.print(f"experiment {name}: {'holds' if c['holds'] else 'does not hold'}: "
                   f"{c.get('verdict', '')} ({figures})", highlight=False, soft_wrap=True)
     if exp.get("played") is False:

@@ -1,6 +1,6 @@
 """The bout game as fixed-size arrays, for the compiled engine (planner.kernel).
 
-A state is one float64 row: the score, then each fighter's 13 numbers (the fields of
+A state is one float64 row: the score, then each fighter's 14 numbers (the fields of
 ``planner.game.Body`` but usage) and each fighter's usage count per label. Labels, hits and
 defenses are small integers, exact in a float64, so one row is the whole state and a state
 stack is a 2-D array. ``PackedGame`` holds what ``BoutGame`` knows, as arrays indexed by side
