@@ -61,11 +61,12 @@ def test_bout_files_and_table(bout_dir):
         assert s["hits"][f] == int(t[(t.fighter == f) & (t.hit_landed == True)].shape[0])  # noqa: E712
     assert set(s) >= {"hits", "defenses", "mean_distance_m", "nodes", "decisions", "search_s"}
     assert 0.3 < s["mean_distance_m"] < 2.5 and s["incomplete_decisions"] == 0
-    # A strike that landed cut the victim's action: its next action is a reaction.
+    # A strike that landed finds the victim reacting: it cut the victim's action with a
+    # forced reaction, or the victim was still in one (no stun-lock: it is not restarted).
     for r in t[t.hit_landed == True].itertuples():  # noqa: E712
-        victim = t[(t.fighter != r.fighter) & (t.start_t > r.start_t)
-                   & (t.start_t <= r.end_t + 1e-9)]
-        assert (victim["category"] == "reaction").any(), r
+        victim = t[(t.fighter != r.fighter) & (t.category == "reaction")
+                   & (t.start_t <= r.end_t + 1e-9) & (t.end_t >= r.start_t - 1e-9)]
+        assert len(victim), r
 
 
 def test_same_seed_same_bytes_other_seed_other_bout(data, bout_dir, tmp_path):
