@@ -112,9 +112,12 @@ def test_a_strike_launched_opens_an_answer_decision_for_a_guarding_defender():
     assert sum(carried.b.usage) == sum(s3.b.usage)  # no action started
     landed = game.for_decision(carried).choose(carried, "guard").child  # 1.0: B guards on
     assert landed.a.hits == 1 and game.labels[landed.b.label] == "head_hit"
-    # The search weighs the answer: the parry pays more than letting the jab land.
-    game.for_decision(s3)
-    assert Searcher(game, order=game.order).search(s3, 64).move.label == "parry"
+    # The search weighs the answer: when a parry at B's own decision (1.0, 0.1 s after the
+    # jab's launch) would be too late, it parries now rather than let the jab land.
+    late = BoutGame(toy_library(latest=0.06), (style(CFG, "short"),) * 2, RULES)
+    s3 = _jab_mid_guard(late)
+    late.for_decision(s3)
+    assert Searcher(late, order=late.order).search(s3, 64).move.label == "parry"
 
 
 def test_no_answer_when_busy_or_when_the_strike_comes_before_the_delay():
