@@ -117,6 +117,7 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
         side = world.side(state)
         world.events.clear()
         moved = world.for_decision(state).choose(state, move.label)
+        child = moved.child  # resolves the strikes up to the next decision (world.events)
         if move.label != CARRY_ON:  # carrying on keeps the step that runs
             if answering(state[side]):  # a defense cuts the running action short
                 steps[side][-1].end_t, steps[side][-1].interrupted = state.t, True
@@ -133,7 +134,7 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
                 victim_step = steps[1 - attacker][-1]
                 victim_step.end_t, victim_step.interrupted = ti, True
                 steps[1 - attacker].append(_step(world, 1 - attacker, victim))
-        state = moved.child
+        state = child
         if progress is not None:
             progress(min(state.t, seconds))
     all_steps = [s for side in (0, 1) for s in steps[side] if s.start_t < seconds]

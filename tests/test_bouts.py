@@ -102,6 +102,9 @@ def test_counters_follow_the_fighters_own_defenses_and_add_up(data):
                 before = defenses[defenses["start_t"] < r.start_t]
                 assert len(before) and r.start_t - before["start_t"].max() <= window + 1.0
         total += sum(s["counters"].values())
+        # every fighter's steps tile the bout, carrying on or not (no step is lost)
+        for _, mine in t.groupby("fighter"):
+            assert np.allclose(mine["start_t"].to_numpy()[1:], mine["end_t"].to_numpy()[:-1])
         # defenders answered strikes mid-guard: each answer that defended cut its action
         assert sum(s["answer_decisions"].values()) > 0
     assert total > 0
