@@ -44,7 +44,9 @@ def wilson(k: int, n: int) -> list[float]:
 
 def permutation_p(x: Sequence[float], y: Sequence[float], alternative: str, seed: int) -> float:
     """One-sided p of mean(x) - mean(y) being ``alternative`` ("greater"/"less") than chance
-    (scipy's permutation test, seeded)."""
+    (scipy's permutation test, seeded); 1.0 (no evidence) with fewer than two bouts a side."""
+    if min(len(x), len(y)) < 2:
+        return 1.0
     res = stats.permutation_test(
         (np.asarray(x, float), np.asarray(y, float)), lambda a, b: np.mean(a) - np.mean(b),
         alternative=alternative, n_resamples=RESAMPLES, vectorized=False,

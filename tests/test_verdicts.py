@@ -24,6 +24,7 @@ def test_mean_interval_widens_with_spread_and_narrows_with_count():
 def test_permutation_test_tells_a_real_difference_from_none():
     assert permutation_p([5, 6, 7, 6, 5, 7] * 3, [1, 2, 3, 2, 1, 3] * 3, "greater", 0) < 0.01
     assert permutation_p([1, 2, 3] * 6, [1, 2, 3] * 6, "greater", 0) > 0.3
+    assert permutation_p([5], [1, 2], "greater", 0) == 1.0  # one bout: no test
 
 
 def _bout(k, hits, defenses=(0, 0), counters=(0, 0), after=(0, 0), distance=1.0):
