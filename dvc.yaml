@@ -6,6 +6,7 @@ stages:
     cmd: ringside synth --out data/raw --labels ${data.labels} --raw ${data.raw}
     deps:
       - pipeline/synth
+      - pipeline/ik.py
       - pipeline/bvh.py
     params:
       - synth.seed
@@ -221,11 +222,15 @@ stages:
         - planner/bout.py
         - planner/bouts.py
         - planner/export.py
+        - planner/footlock.py
+        - pipeline/contacts.py
+        - pipeline/ik.py
         - planner/animation.py
         - pipeline/stick_figure.py
       params:
         - planner
         - graph.blend_frames
+        - export
       outs:
         - data/bouts/${key}/bout.parquet
         - data/bouts/${key}/A.bvh

@@ -460,7 +460,7 @@ def bout(
                       lambda t: bar.reach(int(t)))
     with console.status("stitching the motion"):
         summary = write_bout(result, out, raw, tables, config.graph.blend_frames, html,
-                             skeletons=config.skeletons)
+                             skeletons=config.skeletons, feet=config.export.feet)
     console.print(f"bout {a} vs {b}: hits A {summary['hits']['A']} B {summary['hits']['B']}, "
                   f"defenses A {summary['defenses']['A']} B {summary['defenses']['B']}, "
                   f"mean distance {summary['mean_distance_m']:.2f} m, {summary['decisions']} "

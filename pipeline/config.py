@@ -267,6 +267,26 @@ class ExperimentsConfig:
 
 
 @dataclass(frozen=True)
+class FeetConfig:
+    """Foot contacts in the source takes and foot locking in the bouts (export.feet)."""
+
+    lock: bool
+    height_on_m: float = bounds(gt=0)
+    height_off_m: float = bounds(gt=0)
+    speed_on_mps: float = bounds(gt=0)
+    speed_off_mps: float = bounds(gt=0)
+    min_contact_s: float = bounds(ge=0)
+    blend_s: float = bounds(ge=0)
+    max_extension: float = bounds(gt=0, le=1)
+    floor_m: float = bounds(gt=0)
+
+
+@dataclass(frozen=True)
+class ExportConfig:
+    feet: FeetConfig
+
+
+@dataclass(frozen=True)
 class Config:
     """Every section of params.yaml, checked; ``source`` is the file it came from and
     ``document`` the parsed YAML (for the generator and the planner, which take mappings)."""
@@ -284,6 +304,7 @@ class Config:
     planner: PlannerConfig
     bouts: BoutsConfig
     experiments: ExperimentsConfig
+    export: ExportConfig
     source: str = field(default="params.yaml", compare=False)
     document: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
 

@@ -53,6 +53,11 @@ class Bout:
     track: np.ndarray  # (T, 7): t, A x z yaw, B x z yaw sampled at 30 Hz
     states: list[State] = field(default_factory=list)  # the state at each decision
     summary: dict[str, Any] = field(default_factory=dict)
+    feet: dict[str, Any] = field(default_factory=dict)  # per fighter, set by the export
+
+    def summarise(self) -> dict[str, Any]:
+        """The summary of the bout as it stands (the export adds its foot figures)."""
+        return _summary(self)
 
     def table(self) -> pd.DataFrame:
         """The bout's steps (the columns of DESIGN.md, source columns added by ``sources``)."""
@@ -176,5 +181,7 @@ def _summary(bout: Bout) -> dict[str, Any]:
         "decisions": len(bout.decisions),
         "incomplete_decisions": int(sum(not x.complete for x in bout.decisions)),
         "search_s": round(float(sum(x.seconds for x in bout.decisions)), 4),
+        # Foot skating of the stitched motion against its source takes (planner.export).
+        **({"feet": bout.feet} if bout.feet else {}),
     }
 

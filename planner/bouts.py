@@ -37,13 +37,13 @@ class BoutSpec:
 
 
 def write_bout(bout: Bout, out: Path, raw: Path, curated: Path, blend_frames: int,
-               html: bool = False, *, skeletons: Mapping[str, Mapping[str, str]] | None = None
-               ) -> dict[str, Any]:
+               html: bool = False, *, skeletons: Mapping[str, Mapping[str, str]] | None = None,
+               feet: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """All of a bout's files in ``out``; returns its summary (``skeletons``: the joint maps
-    of params.yaml, for source takes that name one)."""
+    of params.yaml, for source takes that name one; ``feet``: export.feet, foot locking)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    clips = export_bvh(bout, raw, curated, out, blend_frames, skeletons=skeletons)
+    clips = export_bvh(bout, raw, curated, out, blend_frames, skeletons=skeletons, feet=feet)
     table = bout.table()
     src = {f: iter(clips[f]) for f in clips}
     rows = [next(src[f]) for f in table["fighter"]]
@@ -170,7 +170,8 @@ def run_bouts(curated: Path, raw: Path, out: Path, params: Mapping[str, Any],
             continue
         bout = play(spec, curated, cfg)
         report[spec.bout_id] = write_bout(bout, Path(out) / spec.bout_id, raw, curated, blend,
-                                          html, skeletons=params.get("skeletons"))
+                                          html, skeletons=params.get("skeletons"),
+                                          feet=params["export"]["feet"])
         if progress:
             progress(spec.bout_id)
     return report

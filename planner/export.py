@@ -8,7 +8,9 @@ ground trajectory and heading are turned and moved so it starts where the planne
 fighter, and a linear correction spread over the clip makes it end where the next step starts
 (so consecutive clips meet, and the re-facing turn is spread over the previous action). At
 every junction the joints' rotations and the root height are offset-blended over
-``blend_frames`` (the jump is added back and faded out), so nothing pops.
+``blend_frames`` (the jump is added back and faded out), so nothing pops. Each source take's
+foot contacts (``pipeline.contacts``) are carried to the bout's frames through all of that,
+and feet in contact are held on the floor (``planner.footlock``) when ``export.feet.lock``.
 
 The skeleton is the source performer's own; units are the source file's.
 """
@@ -26,12 +28,15 @@ import pandas as pd
 from scipy.spatial.transform import Rotation
 
 from pipeline.bvh import Motion, write_bvh
+from pipeline.config import FeetConfig, as_section
+from pipeline.contacts import FOOT_JOINTS, detect_contacts, skate
 from pipeline.errors import RingsideError
 from pipeline.geometry import to_heading_frame, wrap_180, wrap_pi
 from pipeline.ingest import canonical_fighter, joint_map_of, select_performer
-from pipeline.skeleton import UNIT_SCALE
+from pipeline.skeleton import UNIT_SCALE, resolve_joint_map
 from pipeline.take import load_take
 from planner.bout import Bout, Step
+from planner.footlock import Leg, lock_feet
 
 
 class ExportError(RingsideError):
@@ -49,6 +54,10 @@ class SourceMotion:
     root_pos_cols: list[int]  # columns of the root's X, Y, Z position channels
     root_rot_cols: list[int]
     root_order: str  # e.g. "ZXY" (intrinsic)
+    feet_m: np.ndarray | None = None  # (F, 4, 3) pipeline.contacts.FOOT_JOINTS, metres, floor 0
+    floor: float = 0.0  # the floor's height in file units (ingest's floor: lowest foot joint)
+    legs: tuple[Leg, ...] = ()  # left, right; empty when the rig's legs cannot be re-solved
+    contacts: np.ndarray | None = None  # (F, 2) left and right foot planted (detect_contacts)
 
 
 def submotion(motion: Motion, joints: list[int]) -> Motion:
@@ -88,8 +97,31 @@ def load_source(raw: Path, take_id: str, fighter: str,
     if len(pos) != 3 or len(rot) != 3:
         raise ExportError(f"{spec.file}: the root needs 3 position and 3 rotation channels "
                           f"to be re-placed, it has {', '.join(chans)}")
+    index = resolve_joint_map(motion.joint_names, joint_map_of(take, skeletons),
+                              source=str(spec.file))
+    feet = [index[j] for j in FOOT_JOINTS]
+    floor = float(world[:, feet, 1].min()) if len(world) else 0.0
+    feet_m = (world[:, feet] - [0.0, floor, 0.0]) * scale
     return SourceMotion(motion, scale, np.radians(canon.yaw_deg), world[:, 0, [0, 2]] * scale,
-                        pos, rot, "".join(chans[k][0] for k in rot))
+                        pos, rot, "".join(chans[k][0] for k in rot), feet_m, floor,
+                        _legs(motion, index))
+
+
+def _legs(motion: Motion, index: Mapping[str, int]) -> tuple[Leg, ...]:
+    """Both legs of the rig, or none when one cannot be re-solved (a hip, knee or ankle
+    without rotation channels, or joints not in one chain)."""
+    legs = []
+    for side in "lr":
+        leg = Leg(*(index[f"{side}_{j}"] for j in ("hip", "knee", "ankle", "toe")))
+        chain = [leg.toe]
+        while chain[-1] >= 0 and chain[-1] != leg.hip:
+            chain.append(int(motion.parents[chain[-1]]))
+        rotates = all(any(c.endswith("rotation") for c in motion.channels[j])
+                      for j in (leg.hip, leg.knee, leg.ankle))
+        if chain[-1] != leg.hip or not {leg.knee, leg.ankle} <= set(chain) or not rotates:
+            return ()
+        legs.append(leg)
+    return tuple(legs)
 
 
 def _rot_y(angle: float | np.ndarray) -> Rotation:
@@ -142,6 +174,7 @@ class Stitched:
     motion: Motion
     clip: np.ndarray  # (F,) index of the step each output frame plays (-1: none)
     source_t: np.ndarray  # (F,) the source time it shows
+    contacts: np.ndarray  # (F, 2) the source's foot contacts at the frame it shows
 
 
 def stitch(steps: list[Step], clips: list[tuple[str, int, float, float]],
@@ -159,6 +192,7 @@ def stitch(steps: list[Step], clips: list[tuple[str, int, float, float]],
     n_ch = first.motion.frames.shape[1]
     out = np.empty((n_out, n_ch))
     which, shown = np.full(n_out, -1), np.zeros(n_out)
+    contacts = np.zeros((n_out, 2), dtype=bool)
     rot_cols = np.array([k for k, c in enumerate(ch for chans in layout for ch in chans)
                          if c.endswith("rotation")])
     prev_last: np.ndarray | None = None
@@ -176,10 +210,13 @@ def stitch(steps: list[Step], clips: list[tuple[str, int, float, float]],
             _blend(block, prev_last, rot_cols, src.root_pos_cols[1], blend_frames)
         out[sel] = block
         which[sel], shown[sel] = i, t_src
+        if src.contacts is not None:  # the frame shown, whatever the warp, turn and correction
+            f_src = np.clip(np.round(t_src / src.motion.frame_time), 0, src.motion.n_frames - 1)
+            contacts[sel] = src.contacts[f_src.astype(int)]
         prev_last = block[-1]
     motion = Motion(first.motion.joint_names, first.motion.parents, first.motion.offsets,
                     first.motion.channels, out, dt, first.motion.end_sites, [], "bout")
-    return Stitched(motion, which, shown)
+    return Stitched(motion, which, shown, contacts)
 
 
 def _sample(motion: Motion, t: np.ndarray) -> np.ndarray:
@@ -245,18 +282,77 @@ def _blend(block: np.ndarray, prev_last: np.ndarray, rot_cols: np.ndarray, heigh
 
 
 def export_bvh(bout: Bout, raw: Path, curated: Path, out_dir: Path, blend_frames: int, *,
-               skeletons: Mapping[str, Mapping[str, str]] | None = None) -> dict[str, Any]:
-    """Write ``out_dir/A.bvh`` and ``B.bvh``; returns the source clip of every step."""
+               skeletons: Mapping[str, Mapping[str, str]] | None = None,
+               feet: FeetConfig | Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Write ``out_dir/A.bvh`` and ``B.bvh``; returns the source clip of every step.
+
+    ``feet`` (params.yaml ``export.feet``): contacts, foot locking and the skate figures,
+    which go into ``bout.feet`` and its summary; None stitches without them."""
+    report: dict[str, Any] = {}
+    for fighter, (motion, clips, figures) in stitch_bout(bout, raw, curated, blend_frames,
+                                                         skeletons=skeletons,
+                                                         feet=feet).items():
+        write_bvh(motion, Path(out_dir) / f"{fighter}.bvh")
+        report[fighter] = clips
+        if figures:
+            bout.feet[fighter] = figures
+    if bout.feet:
+        bout.summary = bout.summarise()
+    return report
+
+
+def stitch_bout(bout: Bout, raw: Path, curated: Path, blend_frames: int, *,
+                skeletons: Mapping[str, Mapping[str, str]] | None = None,
+                feet: FeetConfig | Mapping[str, Any] | None = None
+                ) -> dict[str, tuple[Motion, list[tuple[str, int, float, float]], dict[str, Any]]]:
+    """Per fighter: the bout's motion, the source clip of every step and (with ``feet``) the
+    skate figures of the bout and of its source takes."""
     actions = pd.read_parquet(Path(curated) / "actions.parquet")
     graph = pd.read_parquet(Path(curated) / "action_graph.parquet")
-    report: dict[str, Any] = {}
+    cfg = as_section(FeetConfig, feet, "export.feet") if feet is not None else None
+    out = {}
     for fighter in ("A", "B"):
         steps = sorted((s for s in bout.steps if s.fighter == fighter), key=lambda s: s.start_t)
         clips = pick_clips(steps, actions, graph, fighter)
         sources = {take: load_source(raw, take, fighter, skeletons)
                    for take in sorted({c[0] for c in clips})}
-        motion = stitch(steps, clips, sources, bout.seconds, blend_frames).motion
-        write_bvh(motion, Path(out_dir) / f"{fighter}.bvh")
-        report[fighter] = clips
-    return report
+        figures: dict[str, Any] = {}
+        if cfg is not None:
+            for src in sources.values():
+                src.contacts = detect_contacts(src.feet_m, src.motion.frame_time, cfg)
+        stitched = stitch(steps, clips, sources, bout.seconds, blend_frames)
+        motion = stitched.motion
+        first = sources[clips[0][0]]
+        if cfg is not None:
+            if cfg.lock and first.legs:
+                motion = lock_feet(motion, list(first.legs), stitched.contacts,
+                                   first.root_pos_cols[1], cfg)
+            figures = feet_figures(motion, stitched, sources, clips, cfg)
+        out[fighter] = (motion, clips, figures)
+    return out
 
+
+def bout_feet_m(motion: Motion, stitched: Stitched, sources: Mapping[str, SourceMotion],
+                clips: list[tuple[str, int, float, float]]) -> np.ndarray:
+    """(F, 4, 3) the bout's foot joints in metres, each frame over its source take's floor."""
+    first = sources[clips[0][0]]
+    world = motion.positions()[:, [j for leg in first.legs for j in (leg.ankle, leg.toe)]]
+    # The floor of each frame's source take; frames no clip plays (-1) take the first's.
+    floors = np.array([sources[c[0]].floor for c in clips] + [first.floor])
+    return (world - np.stack([np.zeros(len(world)), floors[stitched.clip],
+                              np.zeros(len(world))], axis=1)[:, None]) * first.scale
+
+
+def feet_figures(motion: Motion, stitched: Stitched, sources: Mapping[str, SourceMotion],
+                 clips: list[tuple[str, int, float, float]], cfg: FeetConfig) -> dict[str, Any]:
+    """The skate figures (``pipeline.contacts.skate``) of the bout and of its source takes
+    (each take whole, once), and the share of the bout's foot-frames held."""
+    first = sources[clips[0][0]]
+    if not first.legs:
+        return {}
+    bout_m = bout_feet_m(motion, stitched, sources, clips)
+    takes = [s.feet_m for s in sources.values() if s.feet_m is not None]
+    return {"bout": skate([bout_m], motion.frame_time, cfg.floor_m).as_dict(),
+            "source": skate(takes, first.motion.frame_time, cfg.floor_m).as_dict(),
+            "contact_share": round(float(stitched.contacts.mean()), 4),
+            "locked": bool(cfg.lock)}

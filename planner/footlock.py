@@ -1,0 +1,219 @@
+"""Foot locking on a stitched bout: planted feet stay planted.
+
+The stitching (``planner.export``) time-warps, turns and moves each source clip and corrects
+it linearly towards the next step, and blends the joints at every junction; all of that
+slides a foot the source had planted. Here, while a foot is in contact (the source clip's
+contact carried to the bout's frames), its toe's place on the floor and the foot's heading
+are held where the contact began; heights and the foot's roll stay the clip's own. The leg
+reaches the held foot by two-bone IK (``pipeline.ik.swings``, the solver the generator's
+limbs use), with the knee kept on the side the clip bends it to; the lock fades in and out
+over ``blend_s``; where a held foot would need the leg longer than ``max_extension`` of its
+length, the whole body is lowered by just that much (smoothed, never less than needed).
+Works on any rig whose hip, knee and ankle have rotation channels.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.ndimage import maximum_filter1d, uniform_filter1d
+from scipy.spatial.transform import Rotation
+
+from pipeline.bvh import Motion
+from pipeline.config import FeetConfig, as_section
+from pipeline.contacts import drop_short, runs
+from pipeline.geometry import wrap_180, wrap_pi
+from pipeline.ik import swings
+
+
+@dataclass(frozen=True)
+class Leg:
+    """Joint indices of one leg in the rig (the canonical hip, knee, ankle and toe)."""
+
+    hip: int
+    knee: int
+    ankle: int
+    toe: int
+
+
+def lock_weights(contact: np.ndarray, blend_frames: int, min_frames: int
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """(F,) lock weight (1 in contact, smoothstep fades of ``blend_frames`` either side) and
+    (F,) the frame each lock is anchored at (-1: none)."""
+    n = len(contact)
+    weight, anchor = np.zeros(n), np.full(n, -1)
+    best = np.zeros(n)  # the weight of the lock each frame follows (the nearest wins)
+    for a, b in runs(drop_short(contact, min_frames)):
+        w = np.zeros(n)
+        w[a:b] = 1.0
+        for k in range(1, blend_frames + 1):
+            s = 1.0 - k / (blend_frames + 1)
+            fade = 3 * s**2 - 2 * s**3
+            if a - k >= 0:
+                w[a - k] = fade
+            if b - 1 + k < n:
+                w[b - 1 + k] = fade
+        take = w > best
+        anchor[take], best[take] = a, w[take]
+    weight[:] = best
+    return weight, anchor
+
+
+def _heading(v: np.ndarray) -> np.ndarray:
+    """Heading (radians about +y) of horizontal directions (F,3); 0 = +z."""
+    return np.arctan2(v[:, 0], v[:, 2])
+
+
+def _rot_y(angle: np.ndarray) -> np.ndarray:
+    return Rotation.from_rotvec(np.outer(angle, [0.0, 1.0, 0.0])).as_matrix()
+
+
+def global_rotations(motion: Motion, joints: list[int]) -> dict[int, np.ndarray]:
+    """(F,3,3) world rotation of each of ``joints`` and of all their ancestors."""
+    need: set[int] = set()
+    for j in joints:
+        while j >= 0 and j not in need:
+            need.add(j)
+            j = int(motion.parents[j])
+    out: dict[int, np.ndarray] = {}
+    eye = np.broadcast_to(np.eye(3), (motion.n_frames, 3, 3))
+    for j in sorted(need):  # BVH order: parents come before their children
+        local = motion.local_rotations(j)
+        mat = eye if local is None else local.as_matrix()
+        p = int(motion.parents[j])
+        out[j] = mat if p < 0 else out[p] @ mat
+    return out
+
+
+def lock_targets(world: np.ndarray, rot: Mapping[int, np.ndarray], leg: Leg,
+                 weight: np.ndarray, anchor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where the ankle goes (F,3) and the foot's world rotation (F,3,3) with the lock applied:
+    the clip's foot turned about the vertical through its toe back to the anchor frame's
+    heading and moved so the toe is over the anchor frame's toe, both by ``weight``."""
+    ankle, toe = world[:, leg.ankle], world[:, leg.toe]
+    heading = _heading(toe - ankle)
+    idx = np.maximum(anchor, 0)
+    turn = weight * wrap_pi(heading[idx] - heading)
+    r = _rot_y(turn)
+    target = toe + np.einsum("fij,fj->fi", r, ankle - toe)
+    shift = (toe[idx] - toe) * weight[:, None]
+    shift[:, 1] = 0.0  # heights stay the clip's own
+    return target + shift, r @ rot[leg.ankle]
+
+
+def pelvis_drop(hips: np.ndarray, targets: np.ndarray, legs_m: np.ndarray, weights: np.ndarray,
+                reach: float, smooth_frames: int) -> np.ndarray:
+    """(F,) how far to lower the body so every held foot is within ``reach`` x leg length of
+    its hip (hips, targets (L, F, 3); legs_m (L, F) leg lengths; weights (L, F)): the least
+    that does it, widened and averaged over ``smooth_frames`` so it never pops and never
+    falls short."""
+    need = np.zeros(hips.shape[1])
+    for h, t, length, w in zip(hips, targets, legs_m, weights, strict=True):
+        r = reach * length
+        flat = np.hypot(h[:, 0] - t[:, 0], h[:, 2] - t[:, 2])
+        rise = h[:, 1] - t[:, 1]
+        over = np.sqrt(np.maximum(r**2 - flat**2, 0.0))
+        need = np.maximum(need, np.where(w > 0, np.maximum(rise - over, 0.0), 0.0))
+    if smooth_frames > 0 and need.any():
+        size = 2 * smooth_frames + 1
+        need = uniform_filter1d(maximum_filter1d(need, size, mode="nearest"), size,
+                                mode="nearest")
+    return need
+
+
+def lock_feet(motion: Motion, legs: list[Leg], contacts: np.ndarray, root_y_col: int,
+              cfg: FeetConfig | Mapping[str, Any]) -> Motion:
+    """``motion`` with every foot held while it is in contact (``contacts`` (F, len(legs))).
+
+    ``root_y_col`` is the frame column of the root's vertical position channel (lowered
+    where a held foot needs it). Frames where no lock acts keep their channels exactly."""
+    cfg = as_section(FeetConfig, cfg, "export.feet")
+    n = motion.n_frames
+    if n == 0 or not contacts.any():
+        return motion
+    dt = motion.frame_time
+    blend = int(round(cfg.blend_s / dt))
+    min_frames = max(1, int(round(cfg.min_contact_s / dt)))
+    world = motion.positions().copy()
+    rot = global_rotations(motion, [j for leg in legs for j in (leg.hip, leg.knee, leg.ankle)])
+    weights, targets, feet_rot = [], [], []
+    for k, leg in enumerate(legs):
+        w, anchor = lock_weights(contacts[:, k], blend, min_frames)
+        t, r = lock_targets(world, rot, leg, w, anchor)
+        weights.append(w), targets.append(t), feet_rot.append(r)
+    hips = np.stack([world[:, leg.hip] for leg in legs])
+    lengths = np.stack([np.linalg.norm(world[:, leg.knee] - world[:, leg.hip], axis=1)
+                        + np.linalg.norm(world[:, leg.ankle] - world[:, leg.knee], axis=1)
+                        for leg in legs])
+    drop = pelvis_drop(hips, np.stack(targets), lengths, np.stack(weights), cfg.max_extension,
+                       blend)
+    frames = motion.frames.copy()
+    frames[:, root_y_col] -= drop
+    world[:, :, 1] -= drop[:, None]
+    for leg, w, target, foot_rot in zip(legs, weights, targets, feet_rot, strict=True):
+        sel = np.flatnonzero((w > 0) | (drop > 0))
+        if len(sel):
+            _solve_leg(motion, frames, world, rot, leg, sel, target[sel], foot_rot[sel])
+    return Motion(motion.joint_names, motion.parents, motion.offsets, motion.channels, frames,
+                  motion.frame_time, motion.end_sites, list(motion.warnings), motion.source)
+
+
+def _solve_leg(motion: Motion, frames: np.ndarray, world: np.ndarray,
+               rot: Mapping[int, np.ndarray], leg: Leg, sel: np.ndarray, target: np.ndarray,
+               foot_rot: np.ndarray) -> None:
+    """Rewrite the hip, knee and ankle channels of frames ``sel`` so the ankle reaches
+    ``target`` with world rotation ``foot_rot``; the knee stays on the clip's side."""
+    hip, knee, ankle, toe = (world[sel, j] for j in (leg.hip, leg.knee, leg.ankle, leg.toe))
+    forward = toe - ankle
+    forward[:, 1] = 0.0  # knees point over the toes where the leg is straight
+    turn_up, turn_low, _ = swings(hip, knee, ankle, target, pole=knee - hip, fallback=forward)
+    new_rot = {}
+    chain = _chain(motion, leg.hip, leg.ankle)  # hip ... ankle's parent
+    for j in chain:
+        below_knee = _is_ancestor(motion, leg.knee, j)
+        new_rot[j] = (turn_low @ turn_up if below_knee else turn_up) @ rot[j][sel]
+    new_rot[leg.ankle] = foot_rot
+    for j in (leg.hip, leg.knee, leg.ankle):
+        p = int(motion.parents[j])
+        parent = new_rot[p] if p in new_rot else rot[p][sel] if p >= 0 else np.eye(3)
+        local = np.einsum("fji,fjk->fik", parent, new_rot[j])
+        _write_rotation(motion, frames, j, sel, local)
+
+
+def _chain(motion: Motion, top: int, bottom: int) -> list[int]:
+    """Joints from ``top`` down to ``bottom``'s parent (``bottom`` must lie under ``top``)."""
+    out = []
+    j = int(motion.parents[bottom])
+    while j >= 0:
+        out.append(j)
+        if j == top:
+            return out[::-1]
+        j = int(motion.parents[j])
+    raise ValueError(f"joint {motion.joint_names[bottom]} is not under {motion.joint_names[top]}")
+
+
+def _is_ancestor(motion: Motion, a: int, j: int) -> bool:
+    """Whether ``a`` is ``j`` or one of its ancestors."""
+    while j >= 0:
+        if j == a:
+            return True
+        j = int(motion.parents[j])
+    return False
+
+
+def _write_rotation(motion: Motion, frames: np.ndarray, joint: int, sel: np.ndarray,
+                    local: np.ndarray) -> None:
+    """A joint's rotation channels of frames ``sel`` set to ``local`` (F,3,3), each angle the
+    turn nearest its old value (the same rotation, and no 360-degree jumps for players)."""
+    start = motion.channel_offsets[joint]
+    cols = [int(start + k) for k, c in enumerate(motion.channels[joint]) if c.endswith("rotation")]
+    order = "".join(motion.channels[joint][c - start][0] for c in cols)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # gimbal lock: any equivalent angles do
+        euler = Rotation.from_matrix(local).as_euler(order, degrees=True)
+    old = frames[np.ix_(sel, cols)]
+    frames[np.ix_(sel, cols)] = old + wrap_180(euler - old)
