@@ -1,0 +1,195 @@
+"""Foot contacts, foot locking and the skate metric on hand-made clips with known answers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from conftest import build_small_data
+
+from pipeline.contacts import detect_contacts, skate
+from pipeline.ik import swings, two_bone
+from pipeline.synth.rig import INDEX, Performer, motion_from_channels
+from planner.footlock import Leg, lock_feet, lock_weights
+
+ROOT = Path(__file__).resolve().parents[1]
+PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
+FEET = PARAMS["export"]["feet"]
+FPS = 60.0
+LEGS = [Leg(INDEX["LeftHip"], INDEX["LeftKnee"], INDEX["LeftAnkle"], INDEX["LeftToe"]),
+        Leg(INDEX["RightHip"], INDEX["RightKnee"], INDEX["RightAnkle"], INDEX["RightToe"])]
+
+
+def sliding_clip(n: int = 120, speed: float = 0.3, turn_deg: float = 0.0):
+    """A performer in a soft-kneed stance whose whole body glides forward at ``speed`` m/s
+    (and turns by ``turn_deg`` over the clip): what a stitching correction does to a foot
+    the capture had planted."""
+    perf = Performer("A", 1.0)
+    t = np.arange(n) / FPS
+    root = np.column_stack([np.zeros(n), np.full(n, 0.93), speed * t])
+    euler = np.zeros((n, len(INDEX), 3))  # (Z, X, Y) per joint
+    euler[:, INDEX["Hips"], 2] = np.linspace(0.0, turn_deg, n)
+    for side in ("Left", "Right"):
+        euler[:, INDEX[f"{side}Hip"], 1] = -20.0  # thigh forward
+        euler[:, INDEX[f"{side}Knee"], 1] = 40.0  # shin back: the knee bends forward
+        euler[:, INDEX[f"{side}Ankle"], 1] = -20.0
+    return motion_from_channels(perf, root, euler, 1.0 / FPS)
+
+
+def knee_side(motion, leg: Leg) -> np.ndarray:
+    """The knee's offset from the hip-ankle line along the body's forward direction."""
+    p = motion.positions()
+    hip, knee, ankle = p[:, leg.hip], p[:, leg.knee], p[:, leg.ankle]
+    axis = (ankle - hip) / np.linalg.norm(ankle - hip, axis=1, keepdims=True)
+    off = (knee - hip) - np.sum((knee - hip) * axis, axis=1, keepdims=True) * axis
+    forward = p[:, leg.toe] - p[:, leg.ankle]
+    forward[:, 1] = 0.0
+    return np.sum(off * forward, axis=1)
+
+
+@pytest.mark.parametrize("turn_deg", [0.0, 25.0])
+def test_a_locked_foot_holds_within_a_millimetre_and_the_knee_does_not_flip(turn_deg):
+    clip = sliding_clip(speed=0.12, turn_deg=turn_deg)
+    contacts = np.zeros((clip.n_frames, 2), dtype=bool)
+    contacts[20:100, 0] = True  # the left foot is planted for 80 frames (1.33 s)
+    locked = lock_feet(clip, LEGS, contacts, 1, FEET)
+    before, after = clip.positions() / 100.0, locked.positions() / 100.0
+    toe, ankle = INDEX["LeftToe"], INDEX["LeftAnkle"]
+    held = after[20:100, toe][:, [0, 2]]
+    assert np.abs(held - held[0]).max() < 1e-3  # metres: the lock holds within 1 mm
+    assert np.abs(held[0] - before[20, toe, [0, 2]]).max() < 1e-6  # where the contact began
+    # Heights are the clip's own, the foot keeps its heading, the body keeps gliding.
+    assert np.abs(after[20:100, [toe, ankle], 1] - before[20:100, [toe, ankle], 1]).max() < 1e-3
+    heading = np.arctan2(*(after[20:100, toe] - after[20:100, ankle])[:, [0, 2]].T)
+    assert np.ptp(heading) < 1e-3
+    assert np.allclose(after[:, INDEX["Head"], [0, 2]], before[:, INDEX["Head"], [0, 2]])
+    # The knee stays on the side it bends to (forward, over the toes) at every frame.
+    side = knee_side(locked, LEGS[0])
+    assert (side > 1.0).all() and (knee_side(clip, LEGS[0]) > 0).all()
+    # The right foot, never in contact, and frames outside the lock and its blends: untouched.
+    blend = round(FEET["blend_s"] * FPS)
+    outside = np.r_[0:20 - blend, 100 + blend:clip.n_frames]
+    assert np.array_equal(locked.frames[outside], clip.frames[outside])
+    assert np.allclose(after[:, INDEX["RightToe"]], before[:, INDEX["RightToe"]])
+
+
+def test_the_lock_fades_in_and_out_without_a_jump():
+    clip = sliding_clip(speed=0.3)
+    contacts = np.zeros((clip.n_frames, 2), dtype=bool)
+    contacts[30:80, 0] = True
+    after = lock_feet(clip, LEGS, contacts, 1, FEET).positions() / 100.0
+    toe_speed = np.linalg.norm(np.diff(after[:, INDEX["LeftToe"], [0, 2]], axis=0), axis=1) * FPS
+    # Catching up after the lock (the 5 cm the body glided on) is spread over the blend.
+    blend = round(FEET["blend_s"] * FPS)
+    # The lock eases in (the toe slows to a stop instead of halting from 0.3 m/s) ...
+    assert toe_speed[:30].max() < 0.6 and toe_speed[29] < 0.1 and toe_speed[30:79].max() < 1e-3
+    catch_up = 0.3 * 50 / FPS / (blend + 1)  # m per frame if spread evenly
+    assert toe_speed[79:].max() < 2.5 * catch_up * FPS
+
+
+def test_the_pelvis_lowers_only_as_much_as_a_held_foot_needs():
+    clip = sliding_clip(n=120, speed=0.2)  # the body glides 0.3 m over a planted foot
+    contacts = np.zeros((clip.n_frames, 2), dtype=bool)
+    contacts[10:100, 0] = True
+    locked = lock_feet(clip, LEGS, contacts, 1, FEET)
+    before, after = clip.positions() / 100.0, locked.positions() / 100.0
+    drop = before[:, 0, 1] - after[:, 0, 1]
+    assert drop.min() >= 0 and drop[:20].max() < 1e-9  # no drop while the leg reaches
+    assert 0.005 < drop.max() < 0.05  # lowered where the leg would be over-stretched ...
+    leg = (np.linalg.norm(before[0, INDEX["LeftKnee"]] - before[0, INDEX["LeftHip"]])
+           + np.linalg.norm(before[0, INDEX["LeftAnkle"]] - before[0, INDEX["LeftKnee"]]))
+    reach = np.linalg.norm(after[10:100, INDEX["LeftAnkle"]] - after[10:100, INDEX["LeftHip"]],
+                           axis=1)
+    assert reach.max() <= FEET["max_extension"] * leg + 1e-3  # ... enough to keep the knee soft
+    held = after[10:100, INDEX["LeftToe"]][:, [0, 2]]
+    assert np.abs(held - held[0]).max() < 1e-3
+
+
+def test_swings_reach_the_target_on_any_rig_and_two_bone_is_unchanged():
+    rng = np.random.default_rng(3)
+    n = 50
+    hip = rng.normal(0, 0.1, (n, 3))
+    target = hip + np.column_stack([rng.normal(0, 0.1, n), np.full(n, -0.7), rng.normal(0, 0.1, n)])
+    pole = np.tile([0.0, 0.0, 1.0], (n, 1))
+    knee = hip + np.array([0.0, -0.43, 0.1])
+    ankle = knee + np.array([0.0, -0.42, -0.05])
+    turn_up, turn_low, new_knee = swings(hip, knee, ankle, target, pole)
+    end = new_knee + np.einsum("fij,fj->fi", turn_low @ turn_up, ankle - knee)
+    assert np.allclose(end, target, atol=1e-9)
+    assert np.allclose(new_knee, hip + np.einsum("fij,fj->fi", turn_up, knee - hip))
+    # The generator's solve on the same limb puts the knee at the same place.
+    g_thigh, _, _ = two_bone(hip, target, pole, float(np.linalg.norm(knee[0] - hip[0])),
+                             float(np.linalg.norm(ankle[0] - knee[0])),
+                             np.broadcast_to(np.eye(3), (n, 3, 3)))
+    thigh = -g_thigh[:, :, 1] * np.linalg.norm(knee[0] - hip[0])
+    assert np.allclose(hip + thigh, new_knee, atol=1e-9)
+
+
+def test_contacts_need_low_and_still_with_hysteresis_and_a_minimum_length():
+    n = 120
+    feet = np.zeros((n, 4, 3))
+    feet[:, [0, 2], 1] = 0.07  # ankles 7 cm up, toes on the floor
+    feet[:, 2:, 0] = 0.3  # the right foot stands still the whole time
+    lift = np.zeros(n)
+    lift[40:60] = 0.12  # the left foot steps: up ...
+    lift[60:64] = 0.0  # ... touches down for 4 frames (shorter than min_contact_s) ...
+    lift[64:80] = 0.12  # ... and up again
+    lift[90:100] = 0.04  # hovers between the two thresholds: still in contact
+    feet[:, :2, 1] += lift[:, None]
+    feet[40:80, :2, 2] = np.linspace(0, 0.3, 40)[:, None]
+    feet[80:, :2, 2] = 0.3
+    c = detect_contacts(feet, 1 / FPS, FEET)
+    assert c[:, 1].all()
+    assert c[:38, 0].all() and not c[41:80, 0].any() and c[84:, 0].all()
+    moving = feet.copy()
+    moving[:, :, 0] += np.arange(n)[:, None] * 1.0 / FPS  # 1 m/s along the floor
+    assert not detect_contacts(moving, 1 / FPS, FEET).any()
+
+
+def test_the_skate_metric_weighs_sliding_by_closeness_to_the_floor():
+    n = 61
+    slide = np.zeros((n, 4, 3))
+    slide[:, :, 2] = np.arange(n)[:, None] * 0.5 / FPS  # 0.5 m/s on the floor
+    s = skate([slide], 1 / FPS, 0.03)
+    assert s.skate_mps == pytest.approx(0.5) and s.contact_speed_p95 == pytest.approx(0.5)
+    half = slide.copy()
+    half[:, :, 1] = 0.015  # half way to H: weight 2 - sqrt(2)
+    assert skate([half], 1 / FPS, 0.03).skate_mps == pytest.approx(0.5 * (2 - 2**0.5))
+    high = slide.copy()
+    high[:, :, 1] = 0.05
+    assert skate([high], 1 / FPS, 0.03).skate_mps == 0.0
+    still = np.zeros((n, 4, 3))
+    assert skate([still, slide], 1 / FPS, 0.03).skate_mps == pytest.approx(0.25)
+
+
+def test_lock_weights_fade_over_the_blend_and_follow_the_nearest_lock():
+    c = np.zeros(40, dtype=bool)
+    c[5:15] = c[20:30] = True
+    w, anchor = lock_weights(c, 3, 2)
+    assert (w[5:15] == 1).all() and (w[20:30] == 1).all() and w[0] == 0
+    assert 0 < w[15] < 1 and w[15] > w[16] > w[17] and w[18] < w[19]
+    assert (anchor[5:17] == 5).all() and (anchor[18:30] == 20).all() and anchor[0] == -1
+
+
+def test_bouts_hold_their_feet_and_report_skating(tmp_path):
+    from planner.bouts import BoutSpec, play
+    from planner.export import stitch_bout
+
+    data = build_small_data(tmp_path, takes=1, seconds=30, through="graph")
+    bout = play(BoutSpec("feet", "long", "short", 10.0, 3), data / "curated", PARAMS["planner"])
+    free = stitch_bout(bout, data / "raw", data / "curated", 6, feet={**FEET, "lock": False})
+    held = stitch_bout(bout, data / "raw", data / "curated", 6, feet=FEET)
+    for f in "AB":
+        loose, firm = free[f][2], held[f][2]
+        assert loose["source"] == firm["source"] and firm["locked"]
+        assert firm["bout"]["skate_mps"] < 0.5 * loose["bout"]["skate_mps"]
+        assert firm["bout"]["contact_speed_p95"] <= 1.1 * firm["source"]["contact_speed_p95"]
+        assert firm["bout"]["contact_speed_p50"] <= firm["source"]["contact_speed_p50"]
+        # Only the legs and the root's height change.
+        changed = np.flatnonzero((held[f][0].frames != free[f][0].frames).any(axis=0))
+        legs = [c for j in ("Hip", "Knee", "Ankle") for side in ("Left", "Right")
+                for c in range(held[f][0].channel_offsets[INDEX[side + j]],
+                               held[f][0].channel_offsets[INDEX[side + j] + 1])]
+        assert set(changed.tolist()) <= set(legs) | {1}
