@@ -289,22 +289,31 @@ def export_bvh(bout: Bout, raw: Path, curated: Path, out_dir: Path, blend_frames
     ``feet`` (params.yaml ``export.feet``): contacts, foot locking and the skate figures,
     which go into ``bout.feet`` and its summary; None stitches without them."""
     report: dict[str, Any] = {}
-    for fighter, (motion, clips, figures) in stitch_bout(bout, raw, curated, blend_frames,
-                                                         skeletons=skeletons,
-                                                         feet=feet).items():
-        write_bvh(motion, Path(out_dir) / f"{fighter}.bvh")
-        report[fighter] = clips
-        if figures:
-            bout.feet[fighter] = figures
+    for fighter, made in stitch_bout(bout, raw, curated, blend_frames, skeletons=skeletons,
+                                     feet=feet).items():
+        write_bvh(made.motion, Path(out_dir) / f"{fighter}.bvh")
+        report[fighter] = made.clips
+        if made.feet:
+            bout.feet[fighter] = made.feet
     if bout.feet:
         bout.summary = bout.summarise()
     return report
 
 
+@dataclass
+class FighterMotion:
+    """One fighter's motion in a bout, with what it was made of."""
+
+    motion: Motion  # what A.bvh / B.bvh hold (feet locked when asked)
+    clips: list[tuple[str, int, float, float]]  # the source clip of every step
+    feet: dict[str, Any]  # skate figures of the bout and its sources (feet_figures)
+    stitched: Stitched  # before the feet were locked
+    sources: Mapping[str, SourceMotion]
+
+
 def stitch_bout(bout: Bout, raw: Path, curated: Path, blend_frames: int, *,
                 skeletons: Mapping[str, Mapping[str, str]] | None = None,
-                feet: FeetConfig | Mapping[str, Any] | None = None
-                ) -> dict[str, tuple[Motion, list[tuple[str, int, float, float]], dict[str, Any]]]:
+                feet: FeetConfig | Mapping[str, Any] | None = None) -> dict[str, FighterMotion]:
     """Per fighter: the bout's motion, the source clip of every step and (with ``feet``) the
     skate figures of the bout and of its source takes."""
     actions = pd.read_parquet(Path(curated) / "actions.parquet")
@@ -328,7 +337,7 @@ def stitch_bout(bout: Bout, raw: Path, curated: Path, blend_frames: int, *,
                 motion = lock_feet(motion, list(first.legs), stitched.contacts,
                                    first.root_pos_cols[1], cfg)
             figures = feet_figures(motion, stitched, sources, clips, cfg)
-        out[fighter] = (motion, clips, figures)
+        out[fighter] = FighterMotion(motion, clips, figures, stitched, sources)
     return out
 
 

@@ -41,26 +41,30 @@ class Leg:
 
 
 def lock_weights(contact: np.ndarray, blend_frames: int, min_frames: int
-                 ) -> tuple[np.ndarray, np.ndarray]:
-    """(F,) lock weight (1 in contact, smoothstep fades of ``blend_frames`` either side) and
-    (F,) the frame each lock is anchored at (-1: none)."""
+                 ) -> tuple[np.ndarray, list[tuple[int, np.ndarray]]]:
+    """The locks of one foot: (F,) their summed weight, at most 1, and per lock its anchor
+    frame (where the contact begins) with (F,) its weight: 1 in contact, smoothstep fades of
+    ``blend_frames`` either side; where two fades overlap both are scaled to sum to 1, so
+    the foot crosses from one lock to the next without a jump."""
     n = len(contact)
-    weight, anchor = np.zeros(n), np.full(n, -1)
-    best = np.zeros(n)  # the weight of the lock each frame follows (the nearest wins)
+    fade = np.arange(blend_frames, 0, -1) / (blend_frames + 1)
+    fade = 3 * fade**2 - 2 * fade**3  # down from ~1 to ~0 away from the contact
+    locks = []
     for a, b in runs(drop_short(contact, min_frames)):
         w = np.zeros(n)
         w[a:b] = 1.0
-        for k in range(1, blend_frames + 1):
-            s = 1.0 - k / (blend_frames + 1)
-            fade = 3 * s**2 - 2 * s**3
-            if a - k >= 0:
-                w[a - k] = fade
-            if b - 1 + k < n:
-                w[b - 1 + k] = fade
-        take = w > best
-        anchor[take], best[take] = a, w[take]
-    weight[:] = best
-    return weight, anchor
+        before = np.arange(a - 1, a - 1 - blend_frames, -1)
+        after = np.arange(b, b + blend_frames)
+        w[before[before >= 0]] = fade[before >= 0]
+        w[after[after < n]] = fade[after < n]
+        locks.append((a, w))
+    total = np.sum([w for _, w in locks], axis=0) if locks else np.zeros(n)
+    over = total > 1.0
+    if over.any():
+        for _, w in locks:
+            w[over] /= total[over]
+        total[over] = 1.0
+    return total, locks
 
 
 def _heading(v: np.ndarray) -> np.ndarray:
@@ -90,18 +94,20 @@ def global_rotations(motion: Motion, joints: list[int]) -> dict[int, np.ndarray]
 
 
 def lock_targets(world: np.ndarray, rot: Mapping[int, np.ndarray], leg: Leg,
-                 weight: np.ndarray, anchor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Where the ankle goes (F,3) and the foot's world rotation (F,3,3) with the lock applied:
-    the clip's foot turned about the vertical through its toe back to the anchor frame's
-    heading and moved so the toe is over the anchor frame's toe, both by ``weight``."""
+                 locks: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """Where the ankle goes (F,3) and the foot's world rotation (F,3,3) with the locks
+    applied: the clip's foot turned about the vertical through its toe back to each lock's
+    anchor-frame heading and moved so the toe is over the anchor frame's toe, each by its
+    weight (heights and the foot's roll stay the clip's own)."""
     ankle, toe = world[:, leg.ankle], world[:, leg.toe]
     heading = _heading(toe - ankle)
-    idx = np.maximum(anchor, 0)
-    turn = weight * wrap_pi(heading[idx] - heading)
+    turn, shift = np.zeros(len(world)), np.zeros_like(toe)
+    for a, w in locks:
+        turn += w * wrap_pi(heading[a] - heading)
+        shift += w[:, None] * (toe[a] - toe)
+    shift[:, 1] = 0.0
     r = _rot_y(turn)
     target = toe + np.einsum("fij,fj->fi", r, ankle - toe)
-    shift = (toe[idx] - toe) * weight[:, None]
-    shift[:, 1] = 0.0  # heights stay the clip's own
     return target + shift, r @ rot[leg.ankle]
 
 
@@ -142,8 +148,8 @@ def lock_feet(motion: Motion, legs: list[Leg], contacts: np.ndarray, root_y_col:
     rot = global_rotations(motion, [j for leg in legs for j in (leg.hip, leg.knee, leg.ankle)])
     weights, targets, feet_rot = [], [], []
     for k, leg in enumerate(legs):
-        w, anchor = lock_weights(contacts[:, k], blend, min_frames)
-        t, r = lock_targets(world, rot, leg, w, anchor)
+        w, locks = lock_weights(contacts[:, k], blend, min_frames)
+        t, r = lock_targets(world, rot, leg, locks)
         weights.append(w), targets.append(t), feet_rot.append(r)
     hips = np.stack([world[:, leg.hip] for leg in legs])
     lengths = np.stack([np.linalg.norm(world[:, leg.knee] - world[:, leg.hip], axis=1)

@@ -164,13 +164,32 @@ def test_the_skate_metric_weighs_sliding_by_closeness_to_the_floor():
     assert skate([still, slide], 1 / FPS, 0.03).skate_mps == pytest.approx(0.25)
 
 
-def test_lock_weights_fade_over_the_blend_and_follow_the_nearest_lock():
+def test_lock_weights_fade_over_the_blend_and_cross_between_close_locks():
     c = np.zeros(40, dtype=bool)
     c[5:15] = c[20:30] = True
-    w, anchor = lock_weights(c, 3, 2)
-    assert (w[5:15] == 1).all() and (w[20:30] == 1).all() and w[0] == 0
-    assert 0 < w[15] < 1 and w[15] > w[16] > w[17] and w[18] < w[19]
-    assert (anchor[5:17] == 5).all() and (anchor[18:30] == 20).all() and anchor[0] == -1
+    total, locks = lock_weights(c, 3, 2)
+    assert [a for a, _ in locks] == [5, 20]
+    (_, w1), (_, w2) = locks
+    assert (w1[5:15] == 1).all() and (w2[20:30] == 1).all() and total[0] == 0
+    assert 0 < w1[15] < 1 and w1[15] > w1[16] > w1[17] and w1[18] == 0 and w2[17] > 0
+    assert np.all(total <= 1.0) and np.allclose(total[15:20], np.minimum(w1 + w2, 1)[15:20])
+    c[16:18] = True  # a 2-frame contact is shorter than the minimum: no lock
+    assert len(lock_weights(c, 3, 3)[1]) == 2
+    close = np.zeros(20, dtype=bool)
+    close[2:8] = close[10:16] = True  # fades overlap: scaled to sum to one
+    total, locks = lock_weights(close, 4, 2)
+    assert np.allclose(total[2:16], 1.0) and 0 < locks[0][1][9] < 1
+
+
+def test_the_foot_crosses_between_two_close_locks_without_a_jump():
+    clip = sliding_clip(speed=0.3)
+    contacts = np.zeros((clip.n_frames, 2), dtype=bool)
+    contacts[20:50, 0] = contacts[54:90, 0] = True  # two contacts 4 frames apart
+    after = lock_feet(clip, LEGS, contacts, 1, FEET).positions() / 100.0
+    toe_speed = np.linalg.norm(np.diff(after[:, INDEX["LeftToe"], [0, 2]], axis=0), axis=1) * FPS
+    # The 15 cm the body glid during the first lock are made up over the crossing (4 frames
+    # and the fades: about 2.3 m/s on average), not in one frame (9 m/s).
+    assert toe_speed.max() < 3.5
 
 
 def test_bouts_hold_their_feet_and_report_skating(tmp_path):
@@ -182,14 +201,14 @@ def test_bouts_hold_their_feet_and_report_skating(tmp_path):
     free = stitch_bout(bout, data / "raw", data / "curated", 6, feet={**FEET, "lock": False})
     held = stitch_bout(bout, data / "raw", data / "curated", 6, feet=FEET)
     for f in "AB":
-        loose, firm = free[f][2], held[f][2]
+        loose, firm = free[f].feet, held[f].feet
         assert loose["source"] == firm["source"] and firm["locked"]
         assert firm["bout"]["skate_mps"] < 0.5 * loose["bout"]["skate_mps"]
         assert firm["bout"]["contact_speed_p95"] <= 1.1 * firm["source"]["contact_speed_p95"]
         assert firm["bout"]["contact_speed_p50"] <= firm["source"]["contact_speed_p50"]
         # Only the legs and the root's height change.
-        changed = np.flatnonzero((held[f][0].frames != free[f][0].frames).any(axis=0))
+        changed = np.flatnonzero((held[f].motion.frames != free[f].motion.frames).any(axis=0))
         legs = [c for j in ("Hip", "Knee", "Ankle") for side in ("Left", "Right")
-                for c in range(held[f][0].channel_offsets[INDEX[side + j]],
-                               held[f][0].channel_offsets[INDEX[side + j] + 1])]
+                for c in range(held[f].motion.channel_offsets[INDEX[side + j]],
+                               held[f].motion.channel_offsets[INDEX[side + j] + 1])]
         assert set(changed.tolist()) <= set(legs) | {1}
