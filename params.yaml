@@ -248,8 +248,10 @@ export:
   # height_off_m or speed_off_mps, and contacts shorter than min_contact_s are dropped.
   # lock: while in contact the foot's place on the floor and its heading stay fixed (legs by
   # two-bone IK, blend_s into and out of each lock, the pelvis lowered only where a locked
-  # foot would need the leg longer than max_extension of its length). floor_m: the skate
-  # metric's height H (weight 2 - 2^(h/H) below it) and "on the floor" for contact speeds.
+  # foot would need the leg longer than max_extension of its length); between two contacts
+  # the toe clears the floor by swing_lift_m (sine arc, at most half the way it travels), so
+  # a step squashed at a junction steps instead of shuffling. floor_m: the skate metric's
+  # height H (weight 2 - 2^(h/H) below it) and "on the floor" for contact speeds.
   feet: {lock: true, height_on_m: 0.03, height_off_m: 0.05, speed_on_mps: 0.25,
          speed_off_mps: 0.5, min_contact_s: 0.1, blend_s: 0.1, max_extension: 0.98,
-         floor_m: 0.03}
+         swing_lift_m: 0.05, floor_m: 0.03}

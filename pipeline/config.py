@@ -278,6 +278,7 @@ class FeetConfig:
     min_contact_s: float = bounds(ge=0)
     blend_s: float = bounds(ge=0)
     max_extension: float = bounds(gt=0, le=1)
+    swing_lift_m: float = bounds(ge=0)
     floor_m: float = bounds(gt=0)
 
 

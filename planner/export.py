@@ -335,7 +335,7 @@ def stitch_bout(bout: Bout, raw: Path, curated: Path, blend_frames: int, *,
         if cfg is not None:
             if cfg.lock and first.legs:
                 motion = lock_feet(motion, list(first.legs), stitched.contacts,
-                                   first.root_pos_cols[1], cfg)
+                                   first.root_pos_cols[1], cfg, first.scale)
             figures = feet_figures(motion, stitched, sources, clips, cfg)
         out[fighter] = FighterMotion(motion, clips, figures, stitched, sources)
     return out

@@ -111,6 +111,23 @@ def lock_targets(world: np.ndarray, rot: Mapping[int, np.ndarray], leg: Leg,
     return target + shift, r @ rot[leg.ankle]
 
 
+def swing_lift(toe: np.ndarray, contact: np.ndarray, min_frames: int, lift: float
+               ) -> np.ndarray:
+    """(F,) how far to raise a foot between two of its contacts so the toe clears the floor
+    by ``lift`` x sin(pi s) over the gap (at most half the way it travels): a foot that moves
+    from one planted place to the next steps there instead of shuffling along the floor
+    (the junctions of the stitching can squash a step to a few centimetres' lift)."""
+    up = np.zeros(len(toe))
+    held = runs(drop_short(contact, min_frames))
+    for (start, b), (a, _) in zip(held[:-1], held[1:], strict=True):
+        travel = float(np.hypot(*(toe[a] - toe[start])[[0, 2]]))  # anchor to anchor
+        s = np.arange(1, a - b + 1) / (a - b + 1)
+        base = toe[b - 1, 1] + s * (toe[a, 1] - toe[b - 1, 1])
+        want = base + min(lift, 0.5 * travel) * np.sin(np.pi * s)
+        up[b:a] = np.maximum(want - toe[b:a, 1], 0.0)
+    return up
+
+
 def pelvis_drop(hips: np.ndarray, targets: np.ndarray, legs_m: np.ndarray, weights: np.ndarray,
                 reach: float, smooth_frames: int) -> np.ndarray:
     """(F,) how far to lower the body so every held foot is within ``reach`` x leg length of
@@ -132,11 +149,13 @@ def pelvis_drop(hips: np.ndarray, targets: np.ndarray, legs_m: np.ndarray, weigh
 
 
 def lock_feet(motion: Motion, legs: list[Leg], contacts: np.ndarray, root_y_col: int,
-              cfg: FeetConfig | Mapping[str, Any]) -> Motion:
-    """``motion`` with every foot held while it is in contact (``contacts`` (F, len(legs))).
+              cfg: FeetConfig | Mapping[str, Any], metres_per_unit: float = 1.0) -> Motion:
+    """``motion`` with every foot held while it is in contact (``contacts`` (F, len(legs))),
+    and lifted between two contacts where it would shuffle (``swing_lift_m``).
 
     ``root_y_col`` is the frame column of the root's vertical position channel (lowered
-    where a held foot needs it). Frames where no lock acts keep their channels exactly."""
+    where a held foot needs it); ``metres_per_unit`` the file's unit. Frames where nothing
+    acts keep their channels exactly."""
     cfg = as_section(FeetConfig, cfg, "export.feet")
     n = motion.n_frames
     if n == 0 or not contacts.any():
@@ -150,7 +169,10 @@ def lock_feet(motion: Motion, legs: list[Leg], contacts: np.ndarray, root_y_col:
     for k, leg in enumerate(legs):
         w, locks = lock_weights(contacts[:, k], blend, min_frames)
         t, r = lock_targets(world, rot, leg, locks)
-        weights.append(w), targets.append(t), feet_rot.append(r)
+        up = swing_lift(world[:, leg.toe], contacts[:, k], min_frames,
+                        cfg.swing_lift_m / metres_per_unit)
+        t[:, 1] += up
+        weights.append(np.maximum(w, up > 0)), targets.append(t), feet_rot.append(r)
     hips = np.stack([world[:, leg.hip] for leg in legs])
     lengths = np.stack([np.linalg.norm(world[:, leg.knee] - world[:, leg.hip], axis=1)
                         + np.linalg.norm(world[:, leg.ankle] - world[:, leg.knee], axis=1)

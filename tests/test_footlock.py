@@ -212,3 +212,16 @@ def test_bouts_hold_their_feet_and_report_skating(tmp_path):
                 for c in range(held[f].motion.channel_offsets[INDEX[side + j]],
                                held[f].motion.channel_offsets[INDEX[side + j] + 1])]
         assert set(changed.tolist()) <= set(legs) | {1}
+
+
+def test_a_foot_moving_between_two_contacts_steps_over_the_floor():
+    clip = sliding_clip(speed=0.6)
+    contacts = np.zeros((clip.n_frames, 2), dtype=bool)
+    contacts[20:50, 0] = contacts[56:90, 0] = True  # a 6-frame gap; 30 cm glid meanwhile
+    before = clip.positions() / 100.0
+    after = lock_feet(clip, LEGS, contacts, 1, FEET, 0.01).positions() / 100.0
+    toe = INDEX["LeftToe"]
+    rise = after[50:56, toe, 1] - before[50:56, toe, 1]
+    # Half way through the gap the toe is up by the full lift (the foot travels > 2 x lift).
+    assert rise.max() == pytest.approx(FEET["swing_lift_m"] * np.sin(np.pi * 3 / 7), abs=1e-3)
+    assert (rise > 0).all() and np.allclose(after[20:50, toe, 1], before[20:50, toe, 1])
