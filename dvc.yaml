@@ -242,6 +242,11 @@ stages:
       - data/curated/actions.parquet
       - data/curated/offense_defense.parquet
       - data/curated/action_graph.parquet
+      - ${data.raw}
+      - planner/export.py
+      - planner/footlock.py
+      - pipeline/contacts.py
+      - pipeline/ik.py
       - planner/library.py
       - planner/styles.py
       - planner/game.py
@@ -255,6 +260,8 @@ stages:
     params:
       - planner
       - experiments
+      - graph.blend_frames
+      - export
     outs:
       - data/bouts/experiments.html
     metrics:

@@ -525,7 +525,8 @@ def experiments(
     jobs = int(doc["data"]["jobs"])
     bar, advance = _stage_progress("experiments", total, "bouts")
     with bar:
-        report = run_experiments(tables, doc, jobs, advance, engine)
+        report = run_experiments(tables, doc, jobs, advance, engine,
+                                 raw=Path(doc["data"]["raw"]))
     write_experiments(report, out)
     frame = experiments_frame(report)
     console.print(frame[["label", "hits_mean", "defenses_mean", "first_outhits_share",

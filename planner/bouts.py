@@ -22,7 +22,7 @@ from pipeline.io import atomic_writer, write_json, write_table
 from pipeline.parallel import map_takes
 from pipeline.schemas import BOUT_SCHEMA, table_from_frame
 from planner.bout import Bout, run_bout
-from planner.export import export_bvh
+from planner.export import export_bvh, feet_report, pool_feet
 from planner.library import ActionLibrary, load_library
 from planner.styles import Rules, StyleError, load_rules, style
 
@@ -179,9 +179,11 @@ def run_bouts(curated: Path, raw: Path, out: Path, params: Mapping[str, Any],
 
 # -- the paper's experiments
 
-def _one(job: tuple[BoutSpec, str, dict[str, Any], tuple[str, str], str]) -> dict[str, Any]:
-    spec, curated, cfg, styles, engine = job
-    s = play(spec, Path(curated), cfg, engine=engine).summary
+def _one(job: tuple[BoutSpec, str, dict[str, Any], tuple[str, str], str, tuple | None]
+         ) -> dict[str, Any]:
+    spec, curated, cfg, styles, engine, feet = job
+    bout = play(spec, Path(curated), cfg, engine=engine)
+    s = bout.summary
     # Per style, not per side: sides alternate between bouts so neither performer is favoured.
     first = "A" if spec.a == styles[0] else "B"
     second = "B" if first == "A" else "A"
@@ -190,14 +192,17 @@ def _one(job: tuple[BoutSpec, str, dict[str, Any], tuple[str, str], str]) -> dic
             "defenses": [s["defenses"][first], s["defenses"][second]],
             "attacks": [s["attacks"][first], s["attacks"][second]],
             "mean_distance_m": s["mean_distance_m"], "nodes": s["nodes"],
-            "decisions": s["decisions"]}  # no timings: the same inputs give the same bytes
+            "decisions": s["decisions"],  # no timings: the same inputs give the same bytes
+            **({"feet": feet_report(bout, Path(feet[0]), Path(curated), *feet[1:])}
+               if feet else {})}
 
 
 def run_experiments(curated: Path, params: Mapping[str, Any], jobs: int = 1,
                     progress: Callable[[str], None] | None = None,
-                    engine: str = "compiled") -> dict[str, Any]:
+                    engine: str = "compiled", raw: Path | None = None) -> dict[str, Any]:
     """``experiments.bouts`` seeded bouts per matchup (sides alternating) and the paper's
-    four claims checked against them."""
+    four claims checked against them; with the source takes (``raw``), each bout's foot
+    skating too (export.feet)."""
     cfg = params["planner"]
     ex = params["experiments"]
     n, seconds, seed0 = int(ex["bouts"]), float(ex["seconds"]), int(ex["seed"])
@@ -209,11 +214,14 @@ def run_experiments(curated: Path, params: Mapping[str, Any], jobs: int = 1,
         for k in range(n):
             sa, sb = (a, b) if k % 2 == 0 else (b, a)
             spec = BoutSpec(f"{name}_{k:02d}", sa, sb, seconds, seed0 + k)
-            jobs_list.append((spec, str(Path(curated).resolve()), dict(cfg), (a, b), engine))
+            feet = (str(raw), int(params["graph"]["blend_frames"]),
+                    dict(params["export"]["feet"])) if raw is not None else None
+            jobs_list.append((spec, str(Path(curated).resolve()), dict(cfg), (a, b), engine,
+                              feet))
             names.append(spec.bout_id)
     results = map_takes(_one, jobs_list, jobs=jobs, names=names, progress=progress)
     per: dict[str, Any] = {}
-    for (spec, _, _, styles, _), r in zip(jobs_list, results, strict=True):
+    for (spec, _, _, styles, *_), r in zip(jobs_list, results, strict=True):
         name = spec.bout_id.rsplit("_", 1)[0]
         per.setdefault(name, {"styles": list(styles), "bouts": []})["bouts"].append(r)
     table = {name: _aggregate(m) for name, m in per.items()}
@@ -243,6 +251,7 @@ def _aggregate(m: dict[str, Any]) -> dict[str, Any]:
         "mean_distance_m": round(statistics.mean(b["mean_distance_m"] for b in bouts), 4),
         "nodes_per_bout": round(statistics.mean(b["nodes"] for b in bouts)),
         "label": f"{first} vs {second}",
+        **({"feet": pool_feet([b["feet"] for b in bouts])} if "feet" in bouts[0] else {}),
         "per_bout": bouts,
     }
 
@@ -305,5 +314,5 @@ def write_experiments(report: dict[str, Any], out: Path) -> None:
 
 def experiments_frame(report: dict[str, Any]) -> pd.DataFrame:
     """One row per matchup, for printing."""
-    return pd.DataFrame([{k: v for k, v in r.items() if k != "per_bout"}
+    return pd.DataFrame([{k: v for k, v in r.items() if k not in ("per_bout", "feet")}
                          for r in report["matchups"].values()])

@@ -18,6 +18,7 @@ The skeleton is the source performer's own; units are the source file's.
 from __future__ import annotations
 
 import math
+import statistics
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -365,3 +366,27 @@ def feet_figures(motion: Motion, stitched: Stitched, sources: Mapping[str, Sourc
             "source": skate(takes, first.motion.frame_time, cfg.floor_m).as_dict(),
             "contact_share": round(float(stitched.contacts.mean()), 4),
             "locked": bool(cfg.lock)}
+
+
+def feet_report(bout: Bout, raw: Path, curated: Path, blend_frames: int,
+                feet: FeetConfig | Mapping[str, Any]) -> dict[str, Any]:
+    """Per fighter, the skate figures of the bout's stitched motion and of its source takes
+    (no files written: what the experiments report)."""
+    return {f: made.feet for f, made in stitch_bout(bout, raw, curated, blend_frames,
+                                                    feet=feet).items()}
+
+
+def pool_feet(reports: list[dict[str, Any]]) -> dict[str, Any]:
+    """Medians over bouts and fighters of ``feet_report``s, and the worst bout's ratio of
+    its toes' 95th-percentile speed on the floor to its sources'."""
+    rows = [r[f] for r in reports for f in sorted(r) if r[f]]
+    if not rows:
+        return {}
+    out: dict[str, Any] = {}
+    for which in ("bout", "source"):
+        for key in ("contact_speed_p50", "contact_speed_p95", "skate_mps"):
+            out[f"{which}_{key}"] = round(statistics.median(x[which][key] for x in rows), 4)
+    out["worst_p95_ratio"] = round(max(x["bout"]["contact_speed_p95"]
+                                       / max(x["source"]["contact_speed_p95"], 1e-9)
+                                       for x in rows), 3)
+    return out

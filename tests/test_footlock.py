@@ -225,3 +225,21 @@ def test_a_foot_moving_between_two_contacts_steps_over_the_floor():
     # Half way through the gap the toe is up by the full lift (the foot travels > 2 x lift).
     assert rise.max() == pytest.approx(FEET["swing_lift_m"] * np.sin(np.pi * 3 / 7), abs=1e-3)
     assert (rise > 0).all() and np.allclose(after[20:50, toe, 1], before[20:50, toe, 1])
+
+
+def test_the_experiments_report_skating_per_matchup(tmp_path):
+    from planner.bouts import experiments_frame, run_experiments
+
+    data = build_small_data(tmp_path, takes=1, seconds=30, through="graph")
+    params = {**PARAMS, "experiments": {**PARAMS["experiments"], "bouts": 2, "seconds": 4,
+                                        "matchups": {"long_vs_short": ["long", "short"]}}}
+    report = run_experiments(data / "curated", params, raw=data / "raw")
+    m = report["matchups"]["long_vs_short"]
+    assert all(set(b["feet"]) == {"A", "B"} for b in m["per_bout"])
+    feet = m["feet"]
+    assert feet["bout_contact_speed_p95"] > 0 and feet["source_contact_speed_p95"] > 0
+    ratios = [b["feet"][f]["bout"]["contact_speed_p95"] / b["feet"][f]["source"]["contact_speed_p95"]
+              for b in m["per_bout"] for f in "AB"]
+    assert feet["worst_p95_ratio"] == pytest.approx(max(ratios), abs=2e-3)
+    assert "feet" not in experiments_frame(report).columns
+    assert "feet" not in run_experiments(data / "curated", params)["matchups"]["long_vs_short"]
