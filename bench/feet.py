@@ -31,33 +31,11 @@ from typing import Any
 import numpy as np
 import yaml
 
+from bench.fixtures import synthetic_tables
 from pipeline.bvh import read_bvh, write_bvh
 
 ROOT = Path(__file__).resolve().parents[1]
 TORSO = ("Hips", "Spine1", "Chest", "Neck", "Head")
-
-
-def fresh_tables(dest: Path, params: Mapping[str, Any], seed: int, fps: float, takes: int = 3,
-                 seconds: float = 60.0) -> Path:
-    """The data stages run on fresh synthetic takes (``seed``, ``fps``) in ``dest``."""
-    import copy
-
-    from pipeline.ingest import ingest
-    from pipeline.stages import run_cluster, run_features, run_interactions, run_segment
-    from pipeline.synth.generate import generate
-    from planner.stage import run_graph
-
-    cfg = copy.deepcopy(params["synth"])
-    cfg.update(seed=seed, fps=fps, takes=takes, seconds=seconds)
-    generate(cfg, dest / "raw", dest / "labels")
-    ingest(dest / "raw", dest / "interim")
-    run_features(dest / "interim")
-    run_segment(dest / "interim", dest / "labels", params["segment"])
-    run_cluster(dest / "interim", dest / "labels", dest / "curated", params["cluster"],
-                params["taxonomy"])
-    run_interactions(dest / "interim", dest / "curated", params["interactions"])
-    run_graph(dest / "interim", dest / "curated", params["graph"])
-    return dest
 
 
 def bvhio_gap(motion: Any, frames: int = 12) -> float:
@@ -165,7 +143,8 @@ def bench_feet(runs: int = 3) -> dict[str, Any]:
     for name, data, seed, fps in sets:
         with tempfile.TemporaryDirectory() as tmp:
             if data is None:
-                data = fresh_tables(Path(tmp), params, seed, fps)
+                data = synthetic_tables(Path(tmp), params, seed=seed, fps=fps, takes=3,
+                                        seconds=60.0)
             if not (data / "curated" / "action_graph.parquet").exists():
                 results[name] = {"note": "run `make run` first: no default tables"}
                 continue

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import copy
 import os
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 SHARED_REAL = Path(os.environ.get("RINGSIDE_SHARED_DATA",
                                   Path(__file__).resolve().parents[2] / "shared" / "data")) / "real"
@@ -43,3 +46,29 @@ def irregular_boxing_file(out: Path, repeats: int = 10) -> Path:
     out.write_text(f"{head}MOTION\nFrames: {len(rows)}\nFrame Time: {frame_time}\n"
                    + "\n".join(rows) + "\n")
     return out
+
+
+def synthetic_tables(dest: Path, params: Mapping[str, Any], *, through: str = "graph",
+                     **synth: Any) -> Path:
+    """Synthetic takes (params' ``synth`` section with ``synth`` overriding it) and the data
+    stages run on them up to ``through`` (``cluster``, ``interactions`` or ``graph``) in
+    ``dest``; returns ``dest``. The tests' small data and the feet bench's fresh seeds."""
+    from pipeline.ingest import ingest
+    from pipeline.stages import run_cluster, run_features, run_interactions, run_segment
+    from pipeline.synth.generate import generate
+
+    cfg = copy.deepcopy(dict(params["synth"]))
+    cfg.update(synth)
+    generate(cfg, dest / "raw", dest / "labels")
+    ingest(dest / "raw", dest / "interim")
+    run_features(dest / "interim")
+    run_segment(dest / "interim", dest / "labels", params["segment"])
+    run_cluster(dest / "interim", dest / "labels", dest / "curated", params["cluster"],
+                params["taxonomy"])
+    if through in ("interactions", "graph"):
+        run_interactions(dest / "interim", dest / "curated", params["interactions"])
+    if through == "graph":
+        from planner.stage import run_graph
+
+        run_graph(dest / "interim", dest / "curated", params["graph"])
+    return dest

@@ -36,27 +36,10 @@ def build_small_data(dest: Path, *, takes: int, seconds: float, through: str = "
                      **synth) -> Path:
     """Default params, a few short synthetic takes, the data stages run up to ``through``
     (``cluster``, ``interactions`` or ``graph``) in ``dest``; returns ``dest``."""
-    import copy
-
     import yaml
 
-    from pipeline.ingest import ingest
-    from pipeline.stages import run_cluster, run_features, run_interactions, run_segment
-    from pipeline.synth.generate import generate
+    from bench.fixtures import synthetic_tables
 
     params = yaml.safe_load((Path(__file__).resolve().parents[1] / "params.yaml").read_text())
-    cfg = copy.deepcopy(params["synth"])
-    cfg.update(takes=takes, seconds=seconds, **synth)
-    generate(cfg, dest / "raw", dest / "labels")
-    ingest(dest / "raw", dest / "interim")
-    run_features(dest / "interim")
-    run_segment(dest / "interim", dest / "labels", params["segment"])
-    run_cluster(dest / "interim", dest / "labels", dest / "curated", params["cluster"],
-                params["taxonomy"])
-    if through in ("interactions", "graph"):
-        run_interactions(dest / "interim", dest / "curated", params["interactions"])
-    if through == "graph":
-        from planner.stage import run_graph
-
-        run_graph(dest / "interim", dest / "curated", params["graph"])
-    return dest
+    return synthetic_tables(dest, params, through=through, takes=takes, seconds=seconds,
+                            **synth)

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.geometry import wrap_pi
 from pipeline import ik
+from pipeline.geometry import wrap_pi
 from pipeline.synth.director import Director, Segment, min_jerk
 from pipeline.synth.repertoire import HandMove
 from pipeline.synth.rig import ANKLE_HEIGHT_CM, INDEX, JOINT_NAMES, Performer
