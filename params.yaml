@@ -253,5 +253,5 @@ export:
   # a step squashed at a junction steps instead of shuffling. floor_m: the skate metric's
   # height H (weight 2 - 2^(h/H) below it) and "on the floor" for contact speeds.
   feet: {lock: true, height_on_m: 0.03, height_off_m: 0.05, speed_on_mps: 0.25,
-         speed_off_mps: 0.5, min_contact_s: 0.1, blend_s: 0.1, max_extension: 0.98,
+         speed_off_mps: 0.5, min_contact_s: 0.1, blend_s: 0.1, anchor: mean, max_extension: 0.98,
          swing_lift_m: 0.05, floor_m: 0.03}

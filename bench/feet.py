@@ -89,11 +89,14 @@ def measure_bout(bout: Any, data: Path, params: Mapping[str, Any], runs: int) ->
         starts = np.flatnonzero(np.diff(held.stitched.clip) != 0) + 1
         near = np.unique(np.clip(starts[:, None] + np.arange(-blend, blend + 1), 0,
                                  held.motion.n_frames - 2))
+        speed = _speeds_m(held.motion, first.scale)[near]
         out[fighter] = {
             "locked": held.feet["bout"], "unlocked": free.feet["bout"],
             "source": held.feet["source"],
-            "junction_speed_max_mps": round(float(_speeds_m(held.motion, first.scale)[near].max()),
-                                            3),
+            "junction_speed_max_mps": round(float(speed.max()), 3),
+            "junction_fastest_joint": held.motion.joint_names[int(speed.max(axis=0).argmax())],
+            "junction_speed_max_unlocked_mps": round(float(
+                _speeds_m(free.motion, first.scale)[near].max()), 3),
             "source_speed_max_mps": round(src_max, 3),
             "bvhio_max_difference": bvhio_gap(held.motion),
         }

@@ -277,6 +277,7 @@ class FeetConfig:
     speed_off_mps: float = bounds(gt=0)
     min_contact_s: float = bounds(ge=0)
     blend_s: float = bounds(ge=0)
+    anchor: Literal["start", "mean"]
     max_extension: float = bounds(gt=0, le=1)
     swing_lift_m: float = bounds(ge=0)
     floor_m: float = bounds(gt=0)

@@ -41,11 +41,11 @@ class Leg:
 
 
 def lock_weights(contact: np.ndarray, blend_frames: int, min_frames: int
-                 ) -> tuple[np.ndarray, list[tuple[int, np.ndarray]]]:
-    """The locks of one foot: (F,) their summed weight, at most 1, and per lock its anchor
-    frame (where the contact begins) with (F,) its weight: 1 in contact, smoothstep fades of
-    ``blend_frames`` either side; where two fades overlap both are scaled to sum to 1, so
-    the foot crosses from one lock to the next without a jump."""
+                 ) -> tuple[np.ndarray, list[tuple[int, int, np.ndarray]]]:
+    """The locks of one foot: (F,) their summed weight, at most 1, and per lock its contact
+    ``[a, b)`` with (F,) its weight: 1 in contact, smoothstep fades of ``blend_frames``
+    either side; where two fades overlap both are scaled to sum to 1, so the foot crosses
+    from one lock to the next without a jump."""
     n = len(contact)
     fade = np.arange(blend_frames, 0, -1) / (blend_frames + 1)
     fade = 3 * fade**2 - 2 * fade**3  # down from ~1 to ~0 away from the contact
@@ -57,11 +57,11 @@ def lock_weights(contact: np.ndarray, blend_frames: int, min_frames: int
         after = np.arange(b, b + blend_frames)
         w[before[before >= 0]] = fade[before >= 0]
         w[after[after < n]] = fade[after < n]
-        locks.append((a, w))
-    total = np.sum([w for _, w in locks], axis=0) if locks else np.zeros(n)
+        locks.append((a, b, w))
+    total = np.sum([w for *_, w in locks], axis=0) if locks else np.zeros(n)
     over = total > 1.0
     if over.any():
-        for _, w in locks:
+        for *_, w in locks:
             w[over] /= total[over]
         total[over] = 1.0
     return total, locks
@@ -93,34 +93,49 @@ def global_rotations(motion: Motion, joints: list[int]) -> dict[int, np.ndarray]
     return out
 
 
+def anchor(toe: np.ndarray, heading: np.ndarray, a: int, b: int, where: str = "mean"
+           ) -> tuple[np.ndarray, float]:
+    """Where a lock holds the toe (3,) and the foot's heading: as the contact ``[a, b)``
+    begins (``start``), or their means over it (``mean``: the stitching drifts the clip's
+    foot through a contact; held at its mean, the foot is at most half that drift from the
+    clip's and catches up half as far when it lifts)."""
+    if where == "start":
+        return toe[a], float(heading[a])
+    mean = np.arctan2(np.sin(heading[a:b]).mean(), np.cos(heading[a:b]).mean())
+    return toe[a:b].mean(axis=0), float(mean)
+
+
 def lock_targets(world: np.ndarray, rot: Mapping[int, np.ndarray], leg: Leg,
-                 locks: list[tuple[int, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+                 locks: list[tuple[int, int, np.ndarray]], where: str = "mean"
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """Where the ankle goes (F,3) and the foot's world rotation (F,3,3) with the locks
-    applied: the clip's foot turned about the vertical through its toe back to each lock's
-    anchor-frame heading and moved so the toe is over the anchor frame's toe, each by its
+    applied: the clip's foot turned about the vertical through its toe to each lock's
+    heading and moved so the toe is over the lock's place (:func:`anchor`), each by its
     weight (heights and the foot's roll stay the clip's own)."""
     ankle, toe = world[:, leg.ankle], world[:, leg.toe]
     heading = _heading(toe - ankle)
     turn, shift = np.zeros(len(world)), np.zeros_like(toe)
-    for a, w in locks:
-        turn += w * wrap_pi(heading[a] - heading)
-        shift += w[:, None] * (toe[a] - toe)
+    for a, b, w in locks:
+        place, facing = anchor(toe, heading, a, b, where)
+        turn += w * wrap_pi(facing - heading)
+        shift += w[:, None] * (place - toe)
     shift[:, 1] = 0.0
     r = _rot_y(turn)
     target = toe + np.einsum("fij,fj->fi", r, ankle - toe)
     return target + shift, r @ rot[leg.ankle]
 
 
-def swing_lift(toe: np.ndarray, contact: np.ndarray, min_frames: int, lift: float
-               ) -> np.ndarray:
+def swing_lift(toe: np.ndarray, heading: np.ndarray, contact: np.ndarray, min_frames: int,
+               lift: float, where: str = "mean") -> np.ndarray:
     """(F,) how far to raise a foot between two of its contacts so the toe clears the floor
     by ``lift`` x sin(pi s) over the gap (at most half the way it travels): a foot that moves
     from one planted place to the next steps there instead of shuffling along the floor
     (the junctions of the stitching can squash a step to a few centimetres' lift)."""
     up = np.zeros(len(toe))
     held = runs(drop_short(contact, min_frames))
-    for (start, b), (a, _) in zip(held[:-1], held[1:], strict=True):
-        travel = float(np.hypot(*(toe[a] - toe[start])[[0, 2]]))  # anchor to anchor
+    for (start, b), (a, end) in zip(held[:-1], held[1:], strict=True):
+        travel = float(np.hypot(*(anchor(toe, heading, a, end, where)[0]
+                                  - anchor(toe, heading, start, b, where)[0])[[0, 2]]))
         s = np.arange(1, a - b + 1) / (a - b + 1)
         base = toe[b - 1, 1] + s * (toe[a, 1] - toe[b - 1, 1])
         want = base + min(lift, 0.5 * travel) * np.sin(np.pi * s)
@@ -129,14 +144,18 @@ def swing_lift(toe: np.ndarray, contact: np.ndarray, min_frames: int, lift: floa
 
 
 def pelvis_drop(hips: np.ndarray, targets: np.ndarray, legs_m: np.ndarray, weights: np.ndarray,
-                reach: float, smooth_frames: int) -> np.ndarray:
+                reach: float, smooth_frames: int, natural: np.ndarray | None = None
+                ) -> np.ndarray:
     """(F,) how far to lower the body so every held foot is within ``reach`` x leg length of
-    its hip (hips, targets (L, F, 3); legs_m (L, F) leg lengths; weights (L, F)): the least
-    that does it, widened and averaged over ``smooth_frames`` so it never pops and never
-    falls short."""
+    its hip, or as far as the clip's own leg reaches where that is further (hips, targets
+    (L, F, 3); legs_m (L, F) leg lengths; weights (L, F); natural (L, F) the clip's
+    hip-to-ankle distances): the least that does it, widened and averaged over
+    ``smooth_frames`` so it never pops and never falls short."""
     need = np.zeros(hips.shape[1])
-    for h, t, length, w in zip(hips, targets, legs_m, weights, strict=True):
-        r = reach * length
+    if natural is None:
+        natural = np.zeros_like(legs_m)
+    for h, t, length, w, own in zip(hips, targets, legs_m, weights, natural, strict=True):
+        r = np.maximum(reach * length, own)
         flat = np.hypot(h[:, 0] - t[:, 0], h[:, 2] - t[:, 2])
         rise = h[:, 1] - t[:, 1]
         over = np.sqrt(np.maximum(r**2 - flat**2, 0.0))
@@ -168,17 +187,20 @@ def lock_feet(motion: Motion, legs: list[Leg], contacts: np.ndarray, root_y_col:
     weights, targets, feet_rot = [], [], []
     for k, leg in enumerate(legs):
         w, locks = lock_weights(contacts[:, k], blend, min_frames)
-        t, r = lock_targets(world, rot, leg, locks)
-        up = swing_lift(world[:, leg.toe], contacts[:, k], min_frames,
-                        cfg.swing_lift_m / metres_per_unit)
+        t, r = lock_targets(world, rot, leg, locks, cfg.anchor)
+        up = swing_lift(world[:, leg.toe], _heading(world[:, leg.toe] - world[:, leg.ankle]),
+                        contacts[:, k], min_frames, cfg.swing_lift_m / metres_per_unit,
+                        cfg.anchor)
         t[:, 1] += up
         weights.append(np.maximum(w, up > 0)), targets.append(t), feet_rot.append(r)
     hips = np.stack([world[:, leg.hip] for leg in legs])
     lengths = np.stack([np.linalg.norm(world[:, leg.knee] - world[:, leg.hip], axis=1)
                         + np.linalg.norm(world[:, leg.ankle] - world[:, leg.knee], axis=1)
                         for leg in legs])
+    natural = np.stack([np.linalg.norm(world[:, leg.ankle] - world[:, leg.hip], axis=1)
+                        for leg in legs])
     drop = pelvis_drop(hips, np.stack(targets), lengths, np.stack(weights), cfg.max_extension,
-                       blend)
+                       blend, natural)
     frames = motion.frames.copy()
     frames[:, root_y_col] -= drop
     world[:, :, 1] -= drop[:, None]
@@ -197,8 +219,16 @@ def _solve_leg(motion: Motion, frames: np.ndarray, world: np.ndarray,
     ``target`` with world rotation ``foot_rot``; the knee stays on the clip's side."""
     hip, knee, ankle, toe = (world[sel, j] for j in (leg.hip, leg.knee, leg.ankle, leg.toe))
     forward = toe - ankle
-    forward[:, 1] = 0.0  # knees point over the toes where the leg is straight
-    turn_up, turn_low, _ = swings(hip, knee, ankle, target, pole=knee - hip, fallback=forward)
+    forward[:, 1] = 0.0
+    forward /= np.maximum(np.linalg.norm(forward, axis=1, keepdims=True), 1e-9)
+    # The pole is the clip's own knee off the hip-ankle line (not the thigh, which lies
+    # nearly along that line and would hand the bend to the fallback); 2 mm per metre of
+    # leg towards the toes decides only where the clip's leg is straight.
+    axis = (ankle - hip) / np.maximum(np.linalg.norm(ankle - hip, axis=1, keepdims=True), 1e-9)
+    off = (knee - hip) - np.sum((knee - hip) * axis, axis=1, keepdims=True) * axis
+    length = np.linalg.norm(knee - hip, axis=1) + np.linalg.norm(ankle - knee, axis=1)
+    pole = off + 0.002 * length[:, None] * forward
+    turn_up, turn_low, _ = swings(hip, knee, ankle, target, pole=pole, fallback=forward)
     new_rot = {}
     chain = _chain(motion, leg.hip, leg.ankle)  # hip ... ankle's parent
     for j in chain:

@@ -22,7 +22,8 @@ LEGS = [Leg(INDEX["LeftHip"], INDEX["LeftKnee"], INDEX["LeftAnkle"], INDEX["Left
         Leg(INDEX["RightHip"], INDEX["RightKnee"], INDEX["RightAnkle"], INDEX["RightToe"])]
 
 
-def sliding_clip(n: int = 120, speed: float = 0.3, turn_deg: float = 0.0):
+def sliding_clip(n: int = 120, speed: float = 0.3, turn_deg: float = 0.0, bend: float = 20.0,
+                 toe_out_deg: float = 0.0):
     """A performer in a soft-kneed stance whose whole body glides forward at ``speed`` m/s
     (and turns by ``turn_deg`` over the clip): what a stitching correction does to a foot
     the capture had planted."""
@@ -32,9 +33,10 @@ def sliding_clip(n: int = 120, speed: float = 0.3, turn_deg: float = 0.0):
     euler = np.zeros((n, len(INDEX), 3))  # (Z, X, Y) per joint
     euler[:, INDEX["Hips"], 2] = np.linspace(0.0, turn_deg, n)
     for side in ("Left", "Right"):
-        euler[:, INDEX[f"{side}Hip"], 1] = -20.0  # thigh forward
-        euler[:, INDEX[f"{side}Knee"], 1] = 40.0  # shin back: the knee bends forward
-        euler[:, INDEX[f"{side}Ankle"], 1] = -20.0
+        euler[:, INDEX[f"{side}Hip"], 1] = -bend  # thigh forward
+        euler[:, INDEX[f"{side}Knee"], 1] = 2 * bend  # shin back: the knee bends forward
+        euler[:, INDEX[f"{side}Ankle"], 1] = -bend
+        euler[:, INDEX[f"{side}Ankle"], 2] = toe_out_deg if side == "Left" else -toe_out_deg
     return motion_from_channels(perf, root, euler, 1.0 / FPS)
 
 
@@ -50,22 +52,31 @@ def knee_side(motion, leg: Leg) -> np.ndarray:
 
 
 @pytest.mark.parametrize("turn_deg", [0.0, 25.0])
-def test_a_locked_foot_holds_within_a_millimetre_and_the_knee_does_not_flip(turn_deg):
+@pytest.mark.parametrize("where", ["start", "mean"])
+def test_a_locked_foot_holds_within_a_millimetre_and_the_knee_does_not_flip(turn_deg, where):
     clip = sliding_clip(speed=0.12, turn_deg=turn_deg)
     contacts = np.zeros((clip.n_frames, 2), dtype=bool)
     contacts[20:100, 0] = True  # the left foot is planted for 80 frames (1.33 s)
-    locked = lock_feet(clip, LEGS, contacts, 1, FEET)
+    locked = lock_feet(clip, LEGS, contacts, 1, {**FEET, "anchor": where})
     before, after = clip.positions() / 100.0, locked.positions() / 100.0
     toe, ankle = INDEX["LeftToe"], INDEX["LeftAnkle"]
     held = after[20:100, toe][:, [0, 2]]
     assert np.abs(held - held[0]).max() < 1e-3  # metres: the lock holds within 1 mm
-    assert np.abs(held[0] - before[20, toe, [0, 2]]).max() < 1e-6  # where the contact began
+    # Where the contact began, or the middle of where the clip had the toe over it.
+    place = before[20, toe, [0, 2]] if where == "start" else before[20:100, toe][:, [0, 2]].mean(0)
+    assert np.abs(held[0] - place).max() < 1e-6
     # Heights are the clip's own, the foot keeps its heading, the body keeps gliding.
     assert np.abs(after[20:100, [toe, ankle], 1] - before[20:100, [toe, ankle], 1]).max() < 1e-3
     heading = np.arctan2(*(after[20:100, toe] - after[20:100, ankle])[:, [0, 2]].T)
     assert np.ptp(heading) < 1e-3
     assert np.allclose(after[:, INDEX["Head"], [0, 2]], before[:, INDEX["Head"], [0, 2]])
-    # The knee stays on the side it bends to (forward, over the toes) at every frame.
+    # The knee stays on the side it bends to (forward, over the toes) at every frame, and
+    # never jumps: it moves no more than the leg's ends do, give or take 5 mm.
+    def step(j):
+        return np.linalg.norm(np.diff(after[:, j], axis=0), axis=1)
+
+    ends = np.maximum(step(INDEX["LeftHip"]), step(ankle))
+    assert (step(INDEX["LeftKnee"]) <= ends + 0.005).all()
     side = knee_side(locked, LEGS[0])
     assert (side > 1.0).all() and (knee_side(clip, LEGS[0]) > 0).all()
     # The right foot, never in contact, and frames outside the lock and its blends: untouched.
@@ -75,11 +86,30 @@ def test_a_locked_foot_holds_within_a_millimetre_and_the_knee_does_not_flip(turn
     assert np.allclose(after[:, INDEX["RightToe"]], before[:, INDEX["RightToe"]])
 
 
+@pytest.mark.parametrize("bend", [3.0, 10.0])
+def test_a_nearly_straight_knee_stays_where_the_clip_has_it(bend):
+    # The thigh lies almost along the hip-ankle line; that must not hand the bend direction
+    # to the fallback (the toes, turned out here): the knee jumped 8 cm that way once.
+    clip = sliding_clip(speed=0.05, bend=bend, toe_out_deg=45.0)
+    contacts = np.zeros((clip.n_frames, 2), dtype=bool)
+    contacts[20:100, 0] = True
+    before = clip.positions() / 100.0
+    locked = lock_feet(clip, LEGS, contacts, 1, {**FEET, "anchor": "start"})
+    after = locked.positions() / 100.0
+    knee = INDEX["LeftKnee"]
+    # Where the lock barely acts (its fade-in), the knee is where the clip has it.
+    blend = round(FEET["blend_s"] * FPS)
+    assert np.abs(after[20 - blend:21, knee] - before[20 - blend:21, knee]).max() < 2e-3
+    # No jump (a straightening leg moves its knee fastest: ~1 cm a frame here).
+    assert np.linalg.norm(np.diff(after[:, knee], axis=0), axis=1).max() < 0.02
+    assert np.abs(after[20:100, INDEX["LeftToe"], 2] - before[20, INDEX["LeftToe"], 2]).max() < 1e-3
+
+
 def test_the_lock_fades_in_and_out_without_a_jump():
     clip = sliding_clip(speed=0.3)
     contacts = np.zeros((clip.n_frames, 2), dtype=bool)
     contacts[30:80, 0] = True
-    after = lock_feet(clip, LEGS, contacts, 1, FEET).positions() / 100.0
+    after = lock_feet(clip, LEGS, contacts, 1, {**FEET, "anchor": "start"}).positions() / 100.0
     toe_speed = np.linalg.norm(np.diff(after[:, INDEX["LeftToe"], [0, 2]], axis=0), axis=1) * FPS
     # Catching up after the lock (the 5 cm the body glided on) is spread over the blend.
     blend = round(FEET["blend_s"] * FPS)
@@ -87,13 +117,18 @@ def test_the_lock_fades_in_and_out_without_a_jump():
     assert toe_speed[:30].max() < 0.6 and toe_speed[29] < 0.1 and toe_speed[30:79].max() < 1e-3
     catch_up = 0.3 * 50 / FPS / (blend + 1)  # m per frame if spread evenly
     assert toe_speed[79:].max() < 2.5 * catch_up * FPS
+    # Held at the middle of its drift, the foot moves half as far on either side.
+    after = lock_feet(clip, LEGS, contacts, 1, FEET).positions() / 100.0
+    toe_speed = np.linalg.norm(np.diff(after[:, INDEX["LeftToe"], [0, 2]], axis=0), axis=1) * FPS
+    assert toe_speed[30:79].max() < 1e-3
+    assert max(toe_speed[:30].max(), toe_speed[79:].max()) < 2.5 * catch_up / 2 * FPS + 0.3
 
 
 def test_the_pelvis_lowers_only_as_much_as_a_held_foot_needs():
     clip = sliding_clip(n=120, speed=0.2)  # the body glides 0.3 m over a planted foot
     contacts = np.zeros((clip.n_frames, 2), dtype=bool)
     contacts[10:100, 0] = True
-    locked = lock_feet(clip, LEGS, contacts, 1, FEET)
+    locked = lock_feet(clip, LEGS, contacts, 1, {**FEET, "anchor": "start"})
     before, after = clip.positions() / 100.0, locked.positions() / 100.0
     drop = before[:, 0, 1] - after[:, 0, 1]
     assert drop.min() >= 0 and drop[:20].max() < 1e-9  # no drop while the leg reaches
@@ -168,8 +203,8 @@ def test_lock_weights_fade_over_the_blend_and_cross_between_close_locks():
     c = np.zeros(40, dtype=bool)
     c[5:15] = c[20:30] = True
     total, locks = lock_weights(c, 3, 2)
-    assert [a for a, _ in locks] == [5, 20]
-    (_, w1), (_, w2) = locks
+    assert [(a, b) for a, b, _ in locks] == [(5, 15), (20, 30)]
+    (*_, w1), (*_, w2) = locks
     assert (w1[5:15] == 1).all() and (w2[20:30] == 1).all() and total[0] == 0
     assert 0 < w1[15] < 1 and w1[15] > w1[16] > w1[17] and w1[18] == 0 and w2[17] > 0
     assert np.all(total <= 1.0) and np.allclose(total[15:20], np.minimum(w1 + w2, 1)[15:20])
@@ -178,7 +213,7 @@ def test_lock_weights_fade_over_the_blend_and_cross_between_close_locks():
     close = np.zeros(20, dtype=bool)
     close[2:8] = close[10:16] = True  # fades overlap: scaled to sum to one
     total, locks = lock_weights(close, 4, 2)
-    assert np.allclose(total[2:16], 1.0) and 0 < locks[0][1][9] < 1
+    assert np.allclose(total[2:16], 1.0) and 0 < locks[0][2][9] < 1
 
 
 def test_the_foot_crosses_between_two_close_locks_without_a_jump():
