@@ -280,6 +280,7 @@ class FeetConfig:
     anchor: Literal["start", "mean"]
     max_extension: float = bounds(gt=0, le=1)
     swing_lift_m: float = bounds(ge=0)
+    step_speed_mps: float = bounds(gt=0)
     floor_m: float = bounds(gt=0)
 
 

@@ -125,6 +125,29 @@ def lock_targets(world: np.ndarray, rot: Mapping[int, np.ndarray], leg: Leg,
     return target + shift, r @ rot[leg.ankle]
 
 
+def pace_steps(contact: np.ndarray, toe: np.ndarray, heading: np.ndarray, min_frames: int,
+               max_step: float, where: str = "mean") -> np.ndarray:
+    """``contact`` with short contacts dropped and, where a foot must travel from one lock
+    to the next faster than ``max_step`` per frame, the gap between them widened (each lock
+    shortened at that end, never under ``min_frames``): the stitching drifts the body away
+    from a held foot, and the step that catches up needs the time a step takes."""
+    out = drop_short(contact, min_frames)
+    held = runs(out)
+    for (s1, b1), (a2, e2) in zip(held[:-1], held[1:], strict=True):
+        travel = float(np.hypot(*(anchor(toe, heading, a2, e2, where)[0]
+                                  - anchor(toe, heading, s1, b1, where)[0])[[0, 2]]))
+        extra = int(np.ceil(travel / max_step)) - (a2 - b1)
+        if extra <= 0:
+            continue
+        room_before, room_after = b1 - s1 - min_frames, e2 - a2 - min_frames
+        before = min((extra + 1) // 2, room_before)
+        after = min(extra - before, room_after)
+        before = min(extra - after, room_before)  # what the later lock could not give
+        out[b1 - before:b1] = False
+        out[a2:a2 + after] = False
+    return out
+
+
 def swing_lift(toe: np.ndarray, heading: np.ndarray, contact: np.ndarray, min_frames: int,
                lift: float, where: str = "mean") -> np.ndarray:
     """(F,) how far to raise a foot between two of its contacts so the toe clears the floor
@@ -186,10 +209,13 @@ def lock_feet(motion: Motion, legs: list[Leg], contacts: np.ndarray, root_y_col:
     rot = global_rotations(motion, [j for leg in legs for j in (leg.hip, leg.knee, leg.ankle)])
     weights, targets, feet_rot = [], [], []
     for k, leg in enumerate(legs):
-        w, locks = lock_weights(contacts[:, k], blend, min_frames)
+        toe = world[:, leg.toe]
+        heading = _heading(toe - world[:, leg.ankle])
+        contact = pace_steps(contacts[:, k], toe, heading, min_frames,
+                             cfg.step_speed_mps * dt / metres_per_unit, cfg.anchor)
+        w, locks = lock_weights(contact, blend, min_frames)
         t, r = lock_targets(world, rot, leg, locks, cfg.anchor)
-        up = swing_lift(world[:, leg.toe], _heading(world[:, leg.toe] - world[:, leg.ankle]),
-                        contacts[:, k], min_frames, cfg.swing_lift_m / metres_per_unit,
+        up = swing_lift(toe, heading, contact, min_frames, cfg.swing_lift_m / metres_per_unit,
                         cfg.anchor)
         t[:, 1] += up
         weights.append(np.maximum(w, up > 0)), targets.append(t), feet_rot.append(r)

@@ -9,10 +9,10 @@ import pytest
 import yaml
 from conftest import build_small_data
 
-from pipeline.contacts import detect_contacts, skate
+from pipeline.contacts import detect_contacts, runs, skate
 from pipeline.ik import swings, two_bone
 from pipeline.synth.rig import INDEX, Performer, motion_from_channels
-from planner.footlock import Leg, lock_feet, lock_weights
+from planner.footlock import Leg, lock_feet, lock_weights, pace_steps
 
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
@@ -254,7 +254,8 @@ def test_a_foot_moving_between_two_contacts_steps_over_the_floor():
     contacts = np.zeros((clip.n_frames, 2), dtype=bool)
     contacts[20:50, 0] = contacts[56:90, 0] = True  # a 6-frame gap; 30 cm glid meanwhile
     before = clip.positions() / 100.0
-    after = lock_feet(clip, LEGS, contacts, 1, FEET, 0.01).positions() / 100.0
+    unpaced = {**FEET, "step_speed_mps": 100.0}  # the gap as the contacts leave it
+    after = lock_feet(clip, LEGS, contacts, 1, unpaced, 0.01).positions() / 100.0
     toe = INDEX["LeftToe"]
     rise = after[50:56, toe, 1] - before[50:56, toe, 1]
     # Half way through the gap the toe is up by the full lift (the foot travels > 2 x lift).
@@ -278,3 +279,21 @@ def test_the_experiments_report_skating_per_matchup(tmp_path):
     assert feet["worst_p95_ratio"] == pytest.approx(max(ratios), abs=2e-3)
     assert "feet" not in experiments_frame(report).columns
     assert "feet" not in run_experiments(data / "curated", params)["matchups"]["long_vs_short"]
+
+
+def test_a_far_step_between_two_locks_gets_the_time_a_step_takes():
+    n = 100
+    toe = np.zeros((n, 3))
+    toe[50:, 2] = 0.3  # the clip's foot jumps 30 cm between two contacts 2 frames apart
+    heading = np.zeros(n)
+    contact = np.zeros(n, dtype=bool)
+    contact[10:49] = contact[51:90] = True
+    paced = pace_steps(contact, toe, heading, 6, 0.0201)  # ~2 cm a frame: 15 frames needed
+    held = runs(paced)
+    assert len(held) == 2 and held[1][0] - held[0][1] == 15
+    assert held[0][0] == 10 and held[1][1] == 90  # only the ends facing the step move
+    assert np.array_equal(pace_steps(contact, toe, heading, 6, 0.2), contact)  # time enough
+    short = np.zeros(n, dtype=bool)
+    short[40:49] = short[51:58] = True  # locks too short to give 13 frames: they give what
+    held = runs(pace_steps(short, toe, heading, 6, 0.02))  # they can, never under 6 frames
+    assert [b - a for a, b in held] == [6, 6]
