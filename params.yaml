@@ -252,10 +252,12 @@ export:
   # the toe clears the floor by swing_lift_m (sine arc, at most half the way it travels), so
   # a step squashed at a junction steps instead of shuffling; where a foot must go from one
   # lock to the next faster than step_speed_mps on average, the locks let go earlier and
-  # catch later. anchor: a lock holds the foot where its contact starts (start) or at the
+  # catch later; two locks closer than min_contact_s in time and merge_m in place are one.
+  # anchor: a lock holds the foot where its contact starts (start) or at the
   # middle of where the clip has it during the contact (mean: half the drift either side).
   # floor_m: the skate metric's height H (weight 2 - 2^(h/H) below it) and "on the floor"
   # for contact speeds.
   feet: {lock: true, height_on_m: 0.03, height_off_m: 0.05, speed_on_mps: 0.25,
          speed_off_mps: 0.5, min_contact_s: 0.1, blend_s: 0.1, anchor: mean,
-         max_extension: 0.98, swing_lift_m: 0.05, step_speed_mps: 1.5, floor_m: 0.03}
+         max_extension: 0.98, swing_lift_m: 0.05, step_speed_mps: 1.5, merge_m: 0.03,
+         floor_m: 0.03}

@@ -281,6 +281,7 @@ class FeetConfig:
     max_extension: float = bounds(gt=0, le=1)
     swing_lift_m: float = bounds(ge=0)
     step_speed_mps: float = bounds(gt=0)
+    merge_m: float = bounds(ge=0)
     floor_m: float = bounds(gt=0)
 
 

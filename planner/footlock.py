@@ -126,17 +126,26 @@ def lock_targets(world: np.ndarray, rot: Mapping[int, np.ndarray], leg: Leg,
 
 
 def pace_steps(contact: np.ndarray, toe: np.ndarray, heading: np.ndarray, min_frames: int,
-               max_step: float, where: str = "mean") -> np.ndarray:
-    """``contact`` with short contacts dropped and, where a foot must travel from one lock
-    to the next faster than ``max_step`` per frame, the gap between them widened (each lock
-    shortened at that end, never under ``min_frames``): the stitching drifts the body away
-    from a held foot, and the step that catches up needs the time a step takes."""
+               max_step: float, where: str = "mean", merge: float = 0.0) -> np.ndarray:
+    """``contact`` with short contacts dropped; two locks a few frames apart (under
+    ``min_frames``, often a junction of the stitching) that hold the foot within ``merge``
+    of each other merged into one (no twitch of a step); and where a foot must travel from
+    one lock to the next faster than ``max_step`` per frame, the gap between them widened
+    (each lock shortened at that end, never under ``min_frames``): the stitching drifts the
+    body away from a held foot, and the step that catches up needs the time a step takes."""
     out = drop_short(contact, min_frames)
+
+    def travel(first: tuple[int, int], then: tuple[int, int]) -> float:
+        return float(np.hypot(*(anchor(toe, heading, *then, where)[0]
+                                - anchor(toe, heading, *first, where)[0])[[0, 2]]))
+
     held = runs(out)
     for (s1, b1), (a2, e2) in zip(held[:-1], held[1:], strict=True):
-        travel = float(np.hypot(*(anchor(toe, heading, a2, e2, where)[0]
-                                  - anchor(toe, heading, s1, b1, where)[0])[[0, 2]]))
-        extra = int(np.ceil(travel / max_step)) - (a2 - b1)
+        if a2 - b1 < min_frames and travel((s1, b1), (a2, e2)) <= merge:
+            out[b1:a2] = True
+    held = runs(out)
+    for (s1, b1), (a2, e2) in zip(held[:-1], held[1:], strict=True):
+        extra = int(np.ceil(travel((s1, b1), (a2, e2)) / max_step)) - (a2 - b1)
         if extra <= 0:
             continue
         room_before, room_after = b1 - s1 - min_frames, e2 - a2 - min_frames
@@ -212,7 +221,8 @@ def lock_feet(motion: Motion, legs: list[Leg], contacts: np.ndarray, root_y_col:
         toe = world[:, leg.toe]
         heading = _heading(toe - world[:, leg.ankle])
         contact = pace_steps(contacts[:, k], toe, heading, min_frames,
-                             cfg.step_speed_mps * dt / metres_per_unit, cfg.anchor)
+                             cfg.step_speed_mps * dt / metres_per_unit, cfg.anchor,
+                             cfg.merge_m / metres_per_unit)
         w, locks = lock_weights(contact, blend, min_frames)
         t, r = lock_targets(world, rot, leg, locks, cfg.anchor)
         up = swing_lift(toe, heading, contact, min_frames, cfg.swing_lift_m / metres_per_unit,

@@ -297,3 +297,15 @@ def test_a_far_step_between_two_locks_gets_the_time_a_step_takes():
     short[40:49] = short[51:58] = True  # locks too short to give 13 frames: they give what
     held = runs(pace_steps(short, toe, heading, 6, 0.02))  # they can, never under 6 frames
     assert [b - a for a, b in held] == [6, 6]
+
+
+def test_two_locks_a_frame_apart_that_hold_the_foot_in_one_place_become_one():
+    n = 60
+    toe = np.zeros((n, 3))
+    toe[30:, 2] = 0.01  # 1 cm apart: no step
+    contact = np.zeros(n, dtype=bool)
+    contact[5:29] = contact[30:55] = True  # a 1-frame gap, as at a junction of two clips
+    assert runs(pace_steps(contact, toe, np.zeros(n), 6, 0.02, merge=0.03)) == [(5, 55)]
+    toe[30:, 2] = 0.1  # 10 cm apart: a real step, given its time instead
+    held = runs(pace_steps(contact, toe, np.zeros(n), 6, 0.0201, merge=0.03))
+    assert len(held) == 2 and held[1][0] - held[0][1] == 5
