@@ -83,6 +83,11 @@ def test_the_project_params_load_into_typed_frozen_sections():
                                                   r"canonical joint"),
     (_with("metrics", ...), r"section\(s\) metrics missing"),
     (_with("planner.budget", 5), r"planner\.budget: expected a mapping with nodes, seconds"),
+    (_with("export.feet.anchor", "middle"), r"export\.feet\.anchor: expected one of start, mean"),
+    (_with("export.feet.max_extension", 1.2), r"export\.feet\.max_extension: expected a number "
+                                              r"> 0 and <= 1"),
+    (_with("export.feet.blend_s", ...), r"export\.feet\.blend_s: missing"),
+    (_with("export", ...), r"section\(s\) export missing"),
 ])
 def test_every_mistake_names_the_file_and_the_key(tmp_path, doc, pattern):
     path = tmp_path / "mine.yaml"
