@@ -227,11 +227,16 @@ def test_the_foot_crosses_between_two_close_locks_without_a_jump():
     assert toe_speed.max() < 3.5
 
 
-def test_bouts_hold_their_feet_and_report_skating(tmp_path):
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    return build_small_data(tmp_path_factory.mktemp("feet"), takes=1, seconds=30,
+                            through="graph")
+
+
+def test_bouts_hold_their_feet_and_report_skating(data):
     from planner.bouts import BoutSpec, play
     from planner.export import stitch_bout
 
-    data = build_small_data(tmp_path, takes=1, seconds=30, through="graph")
     bout = play(BoutSpec("feet", "long", "short", 10.0, 3), data / "curated", PARAMS["planner"])
     free = stitch_bout(bout, data / "raw", data / "curated", 6, feet={**FEET, "lock": False})
     held = stitch_bout(bout, data / "raw", data / "curated", 6, feet=FEET)
@@ -263,10 +268,9 @@ def test_a_foot_moving_between_two_contacts_steps_over_the_floor():
     assert (rise > 0).all() and np.allclose(after[20:50, toe, 1], before[20:50, toe, 1])
 
 
-def test_the_experiments_report_skating_per_matchup(tmp_path):
+def test_the_experiments_report_skating_per_matchup(data):
     from planner.bouts import experiments_frame, run_experiments
 
-    data = build_small_data(tmp_path, takes=1, seconds=30, through="graph")
     params = {**PARAMS, "experiments": {**PARAMS["experiments"], "bouts": 2, "seconds": 4,
                                         "matchups": {"long_vs_short": ["long", "short"]}}}
     report = run_experiments(data / "curated", params, raw=data / "raw")
