@@ -259,5 +259,5 @@ export:
   # for contact speeds.
   feet: {lock: true, height_on_m: 0.03, height_off_m: 0.05, speed_on_mps: 0.25,
          speed_off_mps: 0.5, min_contact_s: 0.1, blend_s: 0.1, anchor: mean,
-         max_extension: 0.98, swing_lift_m: 0.05, step_speed_mps: 1.5, merge_m: 0.03,
+         max_extension: 0.98, swing_lift_m: 0.05, step_speed_mps: 1.5, merge_m: 0.05,
          floor_m: 0.03}

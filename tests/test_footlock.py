@@ -313,3 +313,17 @@ def test_two_locks_a_frame_apart_that_hold_the_foot_in_one_place_become_one():
     toe[30:, 2] = 0.1  # 10 cm apart: a real step, given its time instead
     held = runs(pace_steps(contact, toe, np.zeros(n), 6, 0.0201, merge=0.03))
     assert len(held) == 2 and held[1][0] - held[0][1] == 5
+
+
+def test_a_held_toe_never_sinks_below_where_it_was_planted():
+    clip = sliding_clip(speed=0.1)
+    clip.frames[50:60, 1] -= 2.0  # a junction's blend drops the body 2 cm for a moment
+    contacts = np.zeros((clip.n_frames, 2), dtype=bool)
+    contacts[20:100, 0] = True
+    before = clip.positions() / 100.0
+    after = lock_feet(clip, LEGS, contacts, 1, FEET).positions() / 100.0
+    toe = INDEX["LeftToe"]
+    planted = before[20:100, toe, 1].mean()
+    assert before[50:60, toe, 1].max() < planted - 0.015  # the clip's toe goes through ...
+    assert after[20:100, toe, 1].min() >= planted - 1e-6  # ... the held one does not
+    assert np.allclose(after[20:50, toe, 1], before[20:50, toe, 1])  # elsewhere: its own
