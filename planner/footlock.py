@@ -112,8 +112,8 @@ def lock_targets(world: np.ndarray, rot: Mapping[int, np.ndarray], leg: Leg,
     applied: the clip's foot turned about the vertical through its toe to each lock's
     heading and moved so the toe is over the lock's place (:func:`anchor`), each by its
     weight; heights and the foot's roll stay the clip's own, except that a held toe never
-    sinks below the lock's place (a junction's blend can push the clip's foot through the
-    floor)."""
+    sinks below its median height over the contact (a junction's blend can push the clip's
+    foot through the floor)."""
     ankle, toe = world[:, leg.ankle], world[:, leg.toe]
     heading = _heading(toe - ankle)
     turn, shift = np.zeros(len(world)), np.zeros_like(toe)
@@ -121,7 +121,7 @@ def lock_targets(world: np.ndarray, rot: Mapping[int, np.ndarray], leg: Leg,
         place, facing = anchor(toe, heading, a, b, where)
         turn += w * wrap_pi(facing - heading)
         step = place - toe
-        step[:, 1] = np.maximum(step[:, 1], 0.0)
+        step[:, 1] = np.maximum(np.median(toe[a:b, 1]) - toe[:, 1], 0.0)
         shift += w[:, None] * step
     r = _rot_y(turn)
     target = toe + np.einsum("fij,fj->fi", r, ankle - toe)

@@ -323,7 +323,7 @@ def test_a_held_toe_never_sinks_below_where_it_was_planted():
     before = clip.positions() / 100.0
     after = lock_feet(clip, LEGS, contacts, 1, FEET).positions() / 100.0
     toe = INDEX["LeftToe"]
-    planted = before[20:100, toe, 1].mean()
+    planted = np.median(before[20:100, toe, 1])
     assert before[50:60, toe, 1].max() < planted - 0.015  # the clip's toe goes through ...
     assert after[20:100, toe, 1].min() >= planted - 1e-6  # ... the held one does not
     assert np.allclose(after[20:50, toe, 1], before[20:50, toe, 1])  # elsewhere: its own
