@@ -282,8 +282,8 @@ def summary(
             continue
         out.print(f"bout {summary_path.parent.name}: {s['styles']['A']} vs {s['styles']['B']}, "
                   f"hits {s['hits']['A']}-{s['hits']['B']}, defenses {s['defenses']['A']}-"
-                  f"{s['defenses']['B']}, mean distance {s['mean_distance_m']:.2f} m -> "
-                  f"{summary_path.parent}/A.bvh, B.bvh, bout.html")
+                  f"{s['defenses']['B']}, mean distance {s['mean_distance_m']:.2f} m"
+                  f"{_feet_text(s)} -> {summary_path.parent}/A.bvh, B.bvh, bout.html")
     exp_path = bouts_dir / "experiments.json"
     exp = json.loads(exp_path.read_text()) if exp_path.exists() else {}
     for name, c in exp.get("claims", {}).items():
@@ -463,8 +463,19 @@ def bout(
                              skeletons=config.skeletons, feet=config.export.feet)
     console.print(f"bout {a} vs {b}: hits A {summary['hits']['A']} B {summary['hits']['B']}, "
                   f"defenses A {summary['defenses']['A']} B {summary['defenses']['B']}, "
-                  f"mean distance {summary['mean_distance_m']:.2f} m, {summary['decisions']} "
-                  f"decisions, {summary['nodes']} nodes in {summary['search_s']:.2f} s -> {out}")
+                  f"mean distance {summary['mean_distance_m']:.2f} m{_feet_text(summary)}, "
+                  f"{summary['decisions']} decisions, {summary['nodes']} nodes in "
+                  f"{summary['search_s']:.2f} s -> {out}")
+
+
+def _feet_text(summary: dict) -> str:
+    """", toes on the floor p95 A 0.19 B 0.16 m/s (sources 0.33, 0.40)" from a summary."""
+    feet = summary.get("feet") or {}
+    if not all(f in feet for f in "AB"):
+        return ""
+    bout = " ".join(f"{f} {feet[f]['bout']['contact_speed_p95']:.2f}" for f in "AB")
+    src = ", ".join(f"{feet[f]['source']['contact_speed_p95']:.2f}" for f in "AB")
+    return f", toes on the floor p95 {bout} m/s (sources {src})"
 
 
 @app.command()

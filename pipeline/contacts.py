@@ -95,7 +95,7 @@ class Skate:
     skate_mps: float  # weighted horizontal displacement per second, mean over foot joints
     contact_speed_p50: float  # toes within ``floor_m`` of the floor: horizontal speed, m/s
     contact_speed_p95: float
-    contact_share: float  # of toe-frames within floor_m
+    on_floor_share: float  # of toe-frames within floor_m
 
     def as_dict(self) -> dict[str, float]:
         return {k: round(float(v), 4) for k, v in self.__dict__.items()}

@@ -364,7 +364,7 @@ def feet_figures(motion: Motion, stitched: Stitched, sources: Mapping[str, Sourc
     takes = [s.feet_m for s in sources.values() if s.feet_m is not None]
     return {"bout": skate([bout_m], motion.frame_time, cfg.floor_m).as_dict(),
             "source": skate(takes, first.motion.frame_time, cfg.floor_m).as_dict(),
-            "contact_share": round(float(stitched.contacts.mean()), 4),
+            "planted_share": round(float(stitched.contacts.mean()), 4),  # source contacts
             "locked": bool(cfg.lock)}
 
 
