@@ -20,7 +20,7 @@ from pipeline.io import atomic_writer, write_json, write_table
 from pipeline.parallel import map_takes
 from pipeline.schemas import BOUT_SCHEMA, table_from_frame
 from planner.bout import Bout, run_bout
-from planner.export import export_bvh
+from planner.export import export_bvh, feet_report, pool_feet
 from planner.library import ActionLibrary, load_library
 from planner.styles import Rules, StyleError, load_rules, style
 
@@ -35,13 +35,13 @@ class BoutSpec:
 
 
 def write_bout(bout: Bout, out: Path, raw: Path, curated: Path, blend_frames: int,
-               html: bool = False, *, skeletons: Mapping[str, Mapping[str, str]] | None = None
-               ) -> dict[str, Any]:
+               html: bool = False, *, skeletons: Mapping[str, Mapping[str, str]] | None = None,
+               feet: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """All of a bout's files in ``out``; returns its summary (``skeletons``: the joint maps
-    of params.yaml, for source takes that name one)."""
+    of params.yaml, for source takes that name one; ``feet``: export.feet, foot locking)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    clips = export_bvh(bout, raw, curated, out, blend_frames, skeletons=skeletons)
+    clips = export_bvh(bout, raw, curated, out, blend_frames, skeletons=skeletons, feet=feet)
     table = bout.table()
     src = {f: iter(clips[f]) for f in clips}
     rows = [next(src[f]) for f in table["fighter"]]
@@ -168,7 +168,8 @@ def run_bouts(curated: Path, raw: Path, out: Path, params: Mapping[str, Any],
             continue
         bout = play(spec, curated, cfg)
         report[spec.bout_id] = write_bout(bout, Path(out) / spec.bout_id, raw, curated, blend,
-                                          html, skeletons=params.get("skeletons"))
+                                          html, skeletons=params.get("skeletons"),
+                                          feet=params["export"]["feet"])
         if progress:
             progress(spec.bout_id)
     return report
@@ -176,12 +177,14 @@ def run_bouts(curated: Path, raw: Path, out: Path, params: Mapping[str, Any],
 
 # -- the paper's experiments
 
-Job = tuple[BoutSpec, str, dict[str, Any], tuple[str, str], str, str]
+# (spec, curated dir, planner params, styles, engine, first style's side, feet: the source
+# takes, blend frames and export.feet when the experiments report foot skating, else None)
+Job = tuple[BoutSpec, str, dict[str, Any], tuple[str, str], str, str, tuple | None]
 
 
 def _one(job: Job) -> dict[str, Any]:
     """One experiment bout's figures, per style slot (a pure function of the job)."""
-    spec, curated, cfg, styles, engine, first = job
+    spec, curated, cfg, styles, engine, first, feet = job
     bout = play(spec, Path(curated), cfg, engine=engine)
     s = bout.summary
     # Per style slot, not per side: the first style is on A in even bouts, on B in odd ones,
@@ -195,7 +198,9 @@ def _one(job: Job) -> dict[str, Any]:
             "attacks": [s["attacks"][first], s["attacks"][second]],
             "hits_after_step": [after[first], after[second]],
             "mean_distance_m": s["mean_distance_m"], "nodes": s["nodes"],
-            "decisions": s["decisions"]}  # no timings: the same inputs give the same bytes
+            "decisions": s["decisions"],  # no timings: the same inputs give the same bytes
+            **({"feet": feet_report(bout, Path(feet[0]), Path(curated), *feet[1:])}
+               if feet else {})}
 
 
 def _hits_after_step(table: pd.DataFrame) -> dict[str, int]:
@@ -219,8 +224,8 @@ def horizon_styles(params: Mapping[str, Any]) -> dict[str, float]:
     return {f"{ex['horizon_style']}_{h:g}s": float(h) for h in ex.get("horizons") or ()}
 
 
-def experiment_jobs(curated: Path, params: Mapping[str, Any], engine: str = "compiled"
-                    ) -> tuple[list[Job], list[str], list[str]]:
+def experiment_jobs(curated: Path, params: Mapping[str, Any], engine: str = "compiled",
+                    raw: Path | None = None) -> tuple[list[Job], list[str], list[str]]:
     """Every experiment bout as a job, its bout id and its group (a matchup or a point of the
     horizon curve): ``experiments.bouts`` per group, sides alternating."""
     cfg = dict(params["planner"])
@@ -235,13 +240,17 @@ def experiment_jobs(curated: Path, params: Mapping[str, Any], engine: str = "com
         groups.update({f"horizon_{name}": (name, str(ex["horizon_against"])) for name in curve})
     for a, b in groups.values():
         style(cfg, a), style(cfg, b)  # unknown styles fail before any bout is played
+    feet = (str(raw), int(params["graph"]["blend_frames"]),
+            dict(params["export"]["feet"])) if raw is not None else None
     jobs_list, names, of = [], [], []
     for name, (a, b) in groups.items():
         for k in range(n):
             first = "A" if k % 2 == 0 else "B"
             sa, sb = (a, b) if first == "A" else (b, a)
             spec = BoutSpec(f"{name}_{k:02d}", sa, sb, seconds, seed0 + k)
-            jobs_list.append((spec, str(Path(curated).resolve()), cfg, (a, b), engine, first))
+            # The feet are measured on the matchups only: stitching costs more than planning.
+            jobs_list.append((spec, str(Path(curated).resolve()), cfg, (a, b), engine, first,
+                              feet if name in ex["matchups"] else None))
             names.append(spec.bout_id)
             of.append(name)
     return jobs_list, names, of
@@ -249,18 +258,22 @@ def experiment_jobs(curated: Path, params: Mapping[str, Any], engine: str = "com
 
 def run_experiments(curated: Path, params: Mapping[str, Any], jobs: int = 1,
                     progress: Callable[[str], None] | None = None,
-                    engine: str = "compiled") -> dict[str, Any]:
+                    engine: str = "compiled", raw: Path | None = None) -> dict[str, Any]:
     """``experiments.bouts`` seeded bouts per matchup and per point of the horizon curve
-    (sides alternating), the paper's claims checked against them (planner.verdicts)."""
+    (sides alternating), the paper's claims checked against them (planner.verdicts); with
+    the source takes (``raw``), each bout's foot skating too (export.feet)."""
     from planner.verdicts import aggregate, claims, horizon_curve
 
     ex = params["experiments"]
-    jobs_list, names, of = experiment_jobs(curated, params, engine)
+    jobs_list, names, of = experiment_jobs(curated, params, engine, raw)
     results = map_takes(_one, jobs_list, jobs=jobs, names=names, progress=progress)
     per: dict[str, Any] = {}
     for job, group, r in zip(jobs_list, of, results, strict=True):
         per.setdefault(group, {"styles": list(job[3]), "bouts": []})["bouts"].append(r)
     table = {name: aggregate(m["styles"], m["bouts"]) for name, m in per.items()}
+    for name, m in per.items():
+        if "feet" in m["bouts"][0]:
+            table[name]["feet"] = pool_feet([b["feet"] for b in m["bouts"]])
     matchups = {k: v for k, v in table.items() if k in ex["matchups"]}
     curve = {h: table[f"horizon_{name}"] for name, h in horizon_styles(params).items()}
     report = {"bouts_per_matchup": int(ex["bouts"]), "seconds": float(ex["seconds"]),
@@ -364,7 +377,8 @@ def experiments_frame(report: dict[str, Any]) -> pd.DataFrame:
     """One row per matchup, for printing."""
     rows = []
     for r in report["matchups"].values():
-        row = {k: v for k, v in r.items() if k != "per_bout" and not k.endswith("_ci")}
+        row = {k: v for k, v in r.items()
+               if k not in ("per_bout", "feet") and not k.endswith("_ci")}
         for k in ("hits_per_bout", "defenses_per_bout", "mean_distance_m"):
             row[k] = r[k][0]
         row["first_outhits_ci"] = r["first_outhits"][1:]
