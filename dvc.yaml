@@ -91,6 +91,7 @@ stages:
       - segment.cut_min_speed
       - segment.cut_max_deviation
       - segment.activity
+      - segment.strikes
     outs:
       - ${data.interim}/segments.parquet
   cluster:
@@ -181,6 +182,7 @@ stages:
       - segment.cut_min_speed
       - segment.cut_max_deviation
       - segment.activity
+      - segment.strikes
       - cluster.n_clusters
       - cluster.k_range
       - cluster.pca_variance

@@ -26,6 +26,9 @@ segment:
   cut_min_speed: 0.4       # ... from above this (m/s) ...
   cut_max_deviation: 0.05  # ... with the upper body this close to neutral (m): a cut action
   activity: {pose_weight: 5.0, root_weight: 0.7, yaw_weight: 0.0, pelvis_weight: 5.0}  # turning to follow the opponent is part of the guard
+  # Strikes as boundary evidence (units of the fighter's stature and limb lengths, so any
+  # performer and frame rate): every strike gets a boundary within window_s on each side.
+  strikes: {punch_speed: 1.5, reach: 0.9, kick_speed: 4.0, kick_height: 0.2, window_s: 0.8}
 
 cluster:
   n_clusters: 25           # or auto (best silhouette in k_range)

@@ -25,6 +25,7 @@ from pipeline.segmentation import (
     activity_signal,
     apply_human,
     segments_from_boundaries,
+    strike_frames,
 )
 
 
@@ -56,8 +57,10 @@ def segment_take(features: pd.DataFrame, labels: pd.DataFrame,
         take_id = str(feats["take_id"].iloc[0])
         signal = activity_signal(feats, **act_cfg)
         parts_of = activity_components(feats)
+        strikes = strike_frames(feats, fps, **dataclasses.asdict(cfg.strikes))
         detector = BoundaryDetector(fps=fps, **det_cfg).fit(
-            signal, speed=parts_of["root"], pose_deviation=parts_of["deviation"])
+            signal, speed=parts_of["root"], pose_deviation=parts_of["deviation"],
+            strikes=[f for f, _ in strikes], strike_window_s=cfg.strikes.window_s)
         edit = human_edits(labels, take_id, str(fighter), fps)
         gap = max(1, int(round(detector.min_segment_s * fps)))
         b, conf, src = apply_human(detector.boundaries_, detector.confidence_, edit, len(feats), gap)

@@ -70,6 +70,15 @@ class ActivityWeights:
 
 
 @dataclass(frozen=True)
+class StrikeEvidence:
+    punch_speed: float = bounds(ge=0)   # statures/s: a wrist this fast ...
+    reach: float = bounds(gt=0, le=1)   # ... reaching this share of the arm's length
+    kick_speed: float = bounds(ge=0)    # statures/s: a toe this fast ...
+    kick_height: float = bounds(ge=0)   # ... this high (statures) is a kick
+    window_s: float = bounds(gt=0)      # a strike gets boundaries within this before and after
+
+
+@dataclass(frozen=True)
 class SegmentConfig:
     threshold: float = bounds(gt=0)
     rest_ratio: float = bounds(gt=0, le=1)
@@ -81,11 +90,12 @@ class SegmentConfig:
     cut_min_speed: float = bounds(ge=0)
     cut_max_deviation: float = bounds(ge=0)
     activity: ActivityWeights
+    strikes: StrikeEvidence
 
     def detector_params(self) -> dict[str, float]:
         """The keyword arguments of ``BoundaryDetector`` (all but ``fps``)."""
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
-                if f.name != "activity"}
+                if f.name not in ("activity", "strikes")}
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 from scipy.ndimage import uniform_filter1d
-from scipy.signal import argrelmin
+from scipy.signal import argrelmin, find_peaks
 from sklearn.base import BaseEstimator
 
 from pipeline.features import position_columns, velocity_columns
@@ -64,6 +64,90 @@ def activity_signal(features: pd.DataFrame, *, pose_weight: float = 5.0,
             + pose_weight * c["deviation"] + pelvis_weight * c["pelvis"])
 
 
+def stature_of(features: pd.DataFrame) -> float:
+    """The fighter's standing height (m): the median height of its head (feet are on y = 0)."""
+    return max(float(np.median(features["p_head_y"].to_numpy(np.float64))), 1e-6)
+
+
+def _limb_length(pos: np.ndarray, chain: tuple[str, ...]) -> float:
+    ix = [CANONICAL_JOINTS.index(j) for j in chain]
+    return float(sum(np.median(np.linalg.norm(pos[:, a] - pos[:, b], axis=1))
+                     for a, b in zip(ix[:-1], ix[1:], strict=True)))
+
+
+def strike_frames(features: pd.DataFrame, fps: float, *, punch_speed: float = 1.5,
+                  reach: float = 0.9, kick_speed: float = 4.0, kick_height: float = 0.2,
+                  window_s: float = 0.8) -> list[tuple[int, str]]:
+    """Impact frames of one fighter's strikes, with the striking limb, from end-effector speed
+    peaks: a wrist moving outwards faster than ``punch_speed`` statures/s that then reaches
+    ``reach`` of the arm's length (impact: the farthest reach), or a toe faster than
+    ``kick_speed`` statures/s lifted above ``kick_height`` statures (impact: the highest
+    point). Speeds are relative to the pelvis, so stepping is no strike; an arm swinging to
+    balance a kick (within ``window_s``) is no punch. Sorted by frame."""
+    n = len(features)
+    if n < 5:
+        return []
+    pos = features[position_columns()].to_numpy(np.float64).reshape(n, -1, 3)
+    vel = features[velocity_columns()].to_numpy(np.float64).reshape(n, -1, 3)
+    ix = CANONICAL_JOINTS.index
+    stature = stature_of(features)
+    rel_speed = np.linalg.norm(vel - vel[:, [ix("pelvis")]], axis=2) / stature
+    # Out and back are two speed peaks of one strike: half an out-and-back apart at least.
+    near, gap = max(1, int(round(0.3 * fps))), max(1, int(round(0.15 * fps)))
+    kicks: list[tuple[int, str]] = []
+    for side in "lr":
+        toe = ix(f"{side}_toe")
+        peaks, _ = find_peaks(rel_speed[:, toe], height=kick_speed, distance=gap)
+        for p in peaks:
+            a, b = max(0, p - near), min(n, p + near + 1)
+            top = a + int(np.argmax(pos[a:b, toe, 1]))
+            if pos[top, toe, 1] >= kick_height * stature:
+                kicks.append((top, f"{side}_foot"))
+    punches: list[tuple[int, str]] = []
+    balance = int(round(window_s * fps))
+    for side in "lr":
+        sh, wr = ix(f"{side}_shoulder"), ix(f"{side}_wrist")
+        arm = _limb_length(pos, (f"{side}_shoulder", f"{side}_elbow", f"{side}_wrist"))
+        extension = np.linalg.norm(pos[:, wr] - pos[:, sh], axis=1) / max(arm, 1e-6)
+        outward = rel_speed[:, wr] * (np.gradient(extension) > 0)
+        peaks, _ = find_peaks(outward, height=punch_speed, distance=gap)
+        for p in peaks:
+            b = min(n, p + near + 1)
+            top = p + int(np.argmax(extension[p:b]))
+            if extension[top] >= reach and all(abs(top - k) > balance for k, _ in kicks):
+                punches.append((top, f"{side}_hand"))
+    out: list[tuple[int, str]] = []
+    for frame, limb in sorted(set(kicks + punches)):
+        if out and out[-1][1] == limb and frame - out[-1][0] < gap:
+            continue  # the same strike found from two of its speed peaks
+        out.append((frame, limb))
+    return out
+
+
+def strike_boundaries(s: np.ndarray, boundaries: list[int], strikes: list[int], *,
+                      window: int, gap: int) -> list[int]:
+    """Boundaries added so that every strike (impact frame) lies in a segment of its own
+    reaching at most ``window`` frames either side of its impact: each one at the quietest
+    moment of the activity ``s`` where one is missing (between two strikes, or before and
+    after one), never closer than ``gap`` to an impact."""
+    n = len(s)
+    out = sorted(boundaries)
+
+    def add(lo: int, hi: int) -> None:
+        lo, hi = max(lo, gap), min(hi, n - gap)
+        if hi > lo and not any(lo <= b < hi for b in out):
+            out.append(lo + int(np.argmin(s[lo:hi])))
+            out.sort()
+
+    for prev, cur in zip(strikes[:-1], strikes[1:], strict=True):
+        if cur - prev >= 2 * gap:
+            add(prev + gap, cur - gap + 1)
+    for p in strikes:
+        add(p - window, p - gap + 1)
+        add(p + gap, p + window + 1)
+    return out
+
+
 class BoundaryDetector(BaseEstimator):
     """Boundaries in a 1-D activity signal (or the row norm of any frames x features array).
 
@@ -98,11 +182,14 @@ class BoundaryDetector(BaseEstimator):
             raise ValueError(f"BoundaryDetector: rest_ratio must be in (0, 1], got {self.rest_ratio!r}")
 
     def fit(self, X: np.ndarray, y: None = None, *, speed: np.ndarray | None = None,
-            pose_deviation: np.ndarray | None = None) -> BoundaryDetector:
+            pose_deviation: np.ndarray | None = None, strikes: Iterable[int] = (),
+            strike_window_s: float = 0.8) -> BoundaryDetector:
         """``speed`` (optional, per frame): where it collapses within a few frames from above
         ``cut_min_speed`` to below ``cut_ratio`` of that, with ``pose_deviation`` (optional)
         under ``cut_max_deviation``, one action was cut short by another (a defense stopping
-        a step dead): a boundary although the activity never reaches rest."""
+        a step dead): a boundary although the activity never reaches rest. ``strikes``
+        (impact frames, see ``strike_frames``): each gets a segment of its own within
+        ``strike_window_s`` of its impact (``strike_boundaries``)."""
         self._check()
         x = np.asarray(X, dtype=np.float64)
         signal = x if x.ndim == 1 else np.linalg.norm(x, axis=1)
@@ -135,6 +222,10 @@ class BoundaryDetector(BaseEstimator):
         for c in pool:
             if gap <= c <= n - gap and all(abs(c - o) >= gap for o in chosen):
                 chosen.append(c)
+        hits = sorted(int(p) for p in strikes)
+        if hits and n:
+            chosen = strike_boundaries(s, chosen, hits, gap=gap,
+                                       window=max(gap, int(round(strike_window_s * self.fps))))
         chosen = self._split_long(sorted(chosen), s, gap)
         self.boundaries_ = np.array(sorted(chosen), dtype=np.int64)
         depth = 1.0 - s[np.minimum(self.boundaries_, n - 1)] / self.threshold if n else np.array([])

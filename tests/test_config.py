@@ -45,6 +45,7 @@ def _renamed(section: str, new: str) -> dict:
 def test_the_project_params_load_into_typed_frozen_sections():
     cfg = load_config(ROOT / "params.yaml")
     assert cfg.segment.threshold == 0.4 and cfg.segment.activity.pose_weight == 5.0
+    assert cfg.segment.strikes.reach == 0.9 and cfg.segment.strikes.window_s == 0.8
     assert cfg.cluster.propagation == "spreading" and cfg.cluster.n_neighbors == 20
     assert cfg.interactions.min_defense_confidence == 0.6 and cfg.graph.threshold == 0.6
     assert cfg.taxonomy["jab"].limb == "l_hand" and cfg.taxonomy["guard"].limb is None
@@ -121,7 +122,7 @@ def test_a_stage_run_directly_refuses_a_bad_key_before_any_work(tmp_path, comman
     assert lines == [f"error: {path}: segment.threshhold: unknown key (did you mean "
                      f"'threshold'?); expected threshold, rest_ratio, min_rest_s, min_segment_s, "
                      f"max_segment_s, smooth_s, cut_ratio, cut_min_speed, cut_max_deviation, "
-                     f"activity"]
+                     f"activity, strikes"]
     assert not any((tmp_path / d).exists() for d in ("interim", "curated", "bout"))
 
 
