@@ -104,9 +104,18 @@ stages:
       - pipeline/clustering.py
       - pipeline/descriptors.py
       - pipeline/actions.py
+      # the label suggester and the synthetic repertoire it learns from
+      - pipeline/suggest.py
+      - pipeline/rehearsal.py
+      - pipeline/segmentation.py
+      - pipeline/synth
     params:
+      - segment
+      - synth
+      - cluster.suggest
       - cluster.n_clusters
       - cluster.k_range
+      - cluster.min_cluster_size
       - cluster.pca_variance
       - cluster.method
       - cluster.affinity_neighbors
@@ -185,6 +194,7 @@ stages:
       - segment.strikes
       - cluster.n_clusters
       - cluster.k_range
+      - cluster.min_cluster_size
       - cluster.pca_variance
       - cluster.method
       - cluster.affinity_neighbors
@@ -193,6 +203,7 @@ stages:
       - cluster.propagation
       - cluster.n_neighbors
       - cluster.alpha
+      - cluster.suggest
       - cluster.unknown_category
       - metrics.boundary_margin_s
       - metrics.seed_counts

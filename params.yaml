@@ -33,6 +33,7 @@ segment:
 cluster:
   n_clusters: 25           # or auto (best silhouette in k_range)
   k_range: [10, 40]
+  min_cluster_size: 3      # a short capture gets no more clusters than segments / this
   pca_variance: 0.98
   method: spectral         # spectral (k-means on a kNN graph's spectral embedding) or kmeans
   affinity_neighbors: 10
@@ -42,6 +43,10 @@ cluster:
   n_neighbors: 20
   alpha: 0.1
   unknown_category: transition
+  # Label suggestions for segments nobody labelled (label_source 'suggested'): a random
+  # forest trained on a synthetic repertoire generated from this seed (the generator's
+  # numbers are the synth section's), so own captures with synth off get them too.
+  suggest: {seed: 1414, takes: 2, seconds: 90, fps: 60, trees: 200}
 
 interactions:
   window: {before_s: 0.1, after_s: 0.15}   # a defense must start in [attack start - before, impact + after]

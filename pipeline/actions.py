@@ -18,6 +18,7 @@ from pipeline.clustering import ActionClusterer, propagate_labels
 from pipeline.config import ClusterConfig, SegmentConfig, Taxon, as_section, as_taxonomy
 from pipeline.descriptors import descriptors, segment_geometry
 from pipeline.label_store import MAX_TIME_S, LabelStoreWarning
+from pipeline.suggest import LabelSuggester, segment_strike_limbs
 from pipeline.segmentation import (
     BoundaryDetector,
     HumanEdit,
@@ -83,13 +84,15 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
                   segments: pd.DataFrame, labels: pd.DataFrame,
                   cfg: ClusterConfig | Mapping[str, Any],
                   taxonomy: Mapping[str, Taxon] | Mapping[str, Mapping[str, Any]],
-                  fps: Mapping[str, float]) -> pd.DataFrame:
+                  fps: Mapping[str, float], suggester: LabelSuggester | None = None
+                  ) -> pd.DataFrame:
     """The actions table over all takes: cluster every fighter's segments together, spread
     annotators' labels, name categories from the taxonomy, add the planner's geometry
-    (``cfg``: params.yaml's ``cluster``)."""
+    (``cfg``: params.yaml's ``cluster``). Where no label reaches a segment, ``suggester``
+    (optional) names it: ``label_source`` ``suggested``, with the classifier's confidence."""
     cfg = as_section(ClusterConfig, cfg, "cluster")
     taxa = as_taxonomy(taxonomy)
-    rows, descs = [], []
+    rows, descs, strike_limbs = [], [], []
     for (take_id, fighter), segs in segments.groupby(["take_id", "fighter"], sort=True):
         feats = features[take_id]
         mine = feats[feats["fighter"] == fighter].sort_values("frame").reset_index(drop=True)
@@ -99,6 +102,8 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
         geometry = segment_geometry(mine, fr, segs)
         desc, weights = descriptors(mine, segs, samples=cfg.samples)
         descs.append(desc)
+        if suggester is not None and suggester.evidence is not None:
+            strike_limbs += segment_strike_limbs(mine, segs, fps[take_id], suggester.evidence)
         seeds = _seed_rows(segs, labels[(labels["take_id"] == take_id)
                                         & (labels["fighter"] == fighter)], fps[take_id])
         part = pd.concat([segs, geometry], axis=1)
@@ -109,11 +114,22 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
     clusterer = ActionClusterer(n_clusters=cfg.n_clusters, k_range=cfg.k_range,
                                 n_components=cfg.pca_variance, feature_weights=weights,
                                 method=cfg.method, affinity_neighbors=cfg.affinity_neighbors,
-                                random_state=cfg.seed)
-    named = table["seed_label"].where(table["seed_label"].notna(), None)
-    clusterer.fit(X, list(named))
-    table["cluster_id"] = clusterer.labels_.astype(np.int32)
-    embedded = clusterer.embed(X)
+                                min_cluster_size=cfg.min_cluster_size, random_state=cfg.seed)
+    suggested: list[str | None] = [None] * len(table)
+    sure = np.zeros(len(table))
+    if suggester is not None:
+        suggested, sure = suggester.suggest(X, strike_limbs or None, taxa)
+    named = list(table["seed_label"].where(table["seed_label"].notna(), None))
+    if suggester is not None and not any(v is not None for v in named):
+        # Nobody labelled anything: the suggester's classes are the clusters (segments
+        # suggested alike are one class to confirm at once), numbered by the class names.
+        classes = sorted(set(suggested))
+        table["cluster_id"] = np.searchsorted(classes, suggested).astype(np.int32)
+        embedded = X
+    else:
+        clusterer.fit(X, named)
+        table["cluster_id"] = clusterer.labels_.astype(np.int32)
+        embedded = clusterer.embed(X)
     seeds = {i: str(s) for i, s in enumerate(table["seed_label"]) if pd.notna(s)}
     labels_out, confidence = propagate_labels(embedded, seeds,
                                               n_neighbors=cfg.n_neighbors,
@@ -126,6 +142,10 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
         elif lab is not None:
             names.append(lab)
             sources.append("propagated")
+        elif suggested[i] is not None:
+            names.append(str(suggested[i]))
+            sources.append("suggested")
+            confidence[i] = sure[i]
         else:
             names.append(f"cluster_{int(table['cluster_id'].iloc[i]):02d}")
             sources.append("cluster")

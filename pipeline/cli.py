@@ -346,11 +346,13 @@ def cluster(
     params: ParamsOpt = Path("params.yaml"),
 ) -> None:
     """Cluster segments into action classes, spread labels: curated/actions.parquet."""
-    from pipeline.stages import run_cluster
+    from pipeline.stages import run_cluster, suggester_of
 
     cfg = load_config(params)
+    with console.status("training the label suggester on the synthetic repertoire"):
+        suggester = suggester_of(cfg)
     with console.status("clustering segments"):
-        actions = run_cluster(interim, labels, out, cfg.cluster, cfg.taxonomy)
+        actions = run_cluster(interim, labels, out, cfg.cluster, cfg.taxonomy, suggester)
     counts = actions["label_source"].value_counts().to_dict()
     console.print(f"cluster: {len(actions)} actions in {actions['cluster_id'].nunique()} clusters; "
                   + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))

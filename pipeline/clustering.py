@@ -27,8 +27,10 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
     def __init__(self, *, n_clusters: int | str = 25, k_range: Sequence[int] = (10, 40),
                  n_components: int | float = 0.98, n_init: int = 10,
                  feature_weights: np.ndarray | None = None, method: str = "spectral",
-                 affinity_neighbors: int = 10, random_state: int = 0) -> None:
+                 affinity_neighbors: int = 10, min_cluster_size: int = 1,
+                 random_state: int = 0) -> None:
         self.n_clusters = n_clusters
+        self.min_cluster_size = min_cluster_size
         self.method = method
         self.affinity_neighbors = affinity_neighbors
         self.feature_weights = feature_weights
@@ -71,7 +73,9 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
                     best = (score, k)
             k = best[1] if best else 2
         elif isinstance(self.n_clusters, int) and self.n_clusters >= 1:
-            k = min(self.n_clusters, X.shape[0])
+            # A class is something that recurs: a short capture of a few actions gets no
+            # more classes than it has segments per ``min_cluster_size``.
+            k = min(self.n_clusters, max(2, X.shape[0] // max(1, int(self.min_cluster_size))))
         else:
             raise ValueError(f"ActionClusterer: n_clusters must be a positive int or 'auto', "
                              f"got {self.n_clusters!r}")
@@ -107,7 +111,11 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
     @staticmethod
     def _seeded_centres(z: np.ndarray, y: Sequence[object], k: int) -> np.ndarray | None:
         named = [(i, v) for i, v in enumerate(y) if v is not None and v != -1 and v == v]
-        classes = sorted({str(v) for _, v in named})
+        counts: dict[str, int] = {}
+        for _, v in named:
+            counts[str(v)] = counts.get(str(v), 0) + 1
+        # Fewer clusters than named classes: the most frequent classes get the centres.
+        classes = sorted(counts, key=lambda c: (-counts[c], c))
         if not classes:
             return None
         centres = [z[[i for i, v in named if str(v) == c]].mean(axis=0) for c in classes[:k]]

@@ -99,10 +99,20 @@ class SegmentConfig:
 
 
 @dataclass(frozen=True)
+class SuggestConfig:
+    seed: int = bounds(ge=0)            # the synthetic repertoire's own seed
+    takes: int = bounds(ge=1)
+    seconds: float = bounds(gt=0)
+    fps: float = bounds(gt=0)
+    trees: int = bounds(ge=1)
+
+
+@dataclass(frozen=True)
 class ClusterConfig:
     # More classes than a capture has actions runs for minutes to no use: capped at 500.
     n_clusters: int | Literal["auto"] = bounds(ge=2, le=500)
     k_range: tuple[int, int] = bounds(ge=2, le=500)
+    min_cluster_size: int = bounds(ge=1)
     pca_variance: float = bounds(gt=0, le=1)
     method: Literal["spectral", "kmeans"]
     affinity_neighbors: int = bounds(ge=1)
@@ -112,6 +122,7 @@ class ClusterConfig:
     n_neighbors: int = bounds(ge=1)
     alpha: float = bounds(gt=0, lt=1)
     unknown_category: Category
+    suggest: SuggestConfig
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ import pandas as pd
 
 from pipeline.features import position_columns
 from pipeline.geometry import to_heading_frame
+from pipeline.segmentation import limb_signals
 from pipeline.skeleton import CANONICAL_JOINTS
 from pipeline.timebase import fps_from_times
 
@@ -45,11 +46,18 @@ def segment_geometry(features: pd.DataFrame, frames: pd.DataFrame,
     }, index=segments.index)
 
 
+# Which limb strikes and how hard, whatever the phase the segment's boundaries cut it at:
+# per limb, the peak speed and reach (``limb_signals``) over the segment.
+STRIKE_WEIGHT = 1.5
+_STRIKE_SIGNALS = ("l_hand_speed", "l_hand_reach", "r_hand_speed", "r_hand_reach",
+                   "l_foot_speed", "l_foot_height", "r_foot_speed", "r_foot_height")
+
 # Block weights: after standardising every column, each block's columns are scaled so the
 # block counts ``weight`` in distances, however many columns it has. Legs weigh little:
 # a fighter steps to keep range during every kind of action.
 BLOCKS: dict[str, float] = {"arms": 1.0, "torso": 1.5, "legs": 0.2, "feet_height": 0.4,
-                            "height": 1.5, "path": 2.0, "turn": 0.4, "duration": 1.0}
+                            "height": 1.5, "path": 2.0, "turn": 0.4, "duration": 1.0,
+                            "strike": STRIKE_WEIGHT}
 _BLOCK_JOINTS = {"arms": ("l_elbow", "l_wrist", "r_elbow", "r_wrist"),
                  "torso": ("head", "neck", "chest"), "legs": ("l_knee", "l_ankle", "r_knee", "r_ankle")}
 
@@ -73,6 +81,8 @@ def descriptors(features: pd.DataFrame, segments: pd.DataFrame, samples: int = 8
     vlat = features["root_v_lateral"].to_numpy(np.float64)
     vfwd = features["root_v_forward"].to_numpy(np.float64)
     fps = fps_from_times(features["t"].to_numpy(), what="segment descriptors")
+    limbs = limb_signals(features)
+    limb = np.stack([limbs[k] for k in _STRIKE_SIGNALS], axis=1)
     trajs = {b: pos[:, [CANONICAL_JOINTS.index(j) for j in js]].reshape(n, -1)
              for b, js in _BLOCK_JOINTS.items()}
     out = []
@@ -89,14 +99,16 @@ def descriptors(features: pd.DataFrame, segments: pd.DataFrame, samples: int = 8
         blocks["feet_height"] = (feet_y[lo] * (1 - frac) + feet_y[hi] * frac).ravel()
         # Velocities are in the current facing frame; over one action the turn is small.
         k = np.linspace(0, e - s - 1, samples).astype(int)
-        blocks["path"] = np.concatenate([np.cumsum(vlat[s:e])[k], np.cumsum(vfwd[s:e])[k]]) / fps
+        blocks["path"] = np.concatenate([np.cumsum(vlat[s:e])[k], np.cumsum(vfwd[s:e])[k]]) / (
+            fps * stature)
         blocks["turn"] = np.array([np.degrees(heading[e - 1] - heading[s])])
         # Saturated: a long guard is a guard, however long.
         blocks["duration"] = np.array([np.log(np.clip((e - s) / fps, 0.2, 1.3))])
+        blocks["strike"] = limb[s:e].max(axis=0)
         out.append(np.concatenate([blocks[b] for b in BLOCKS]))
     sizes = {b: (samples * 3 * len(_BLOCK_JOINTS[b]) if b in _BLOCK_JOINTS else
                  {"height": samples, "feet_height": 2 * samples, "path": 2 * samples,
-                  "turn": 1, "duration": 1}[b])
+                  "turn": 1, "duration": 1, "strike": len(_STRIKE_SIGNALS)}[b])
              for b in BLOCKS}
     weights = np.concatenate([np.full(sizes[b], w / np.sqrt(sizes[b])) for b, w in BLOCKS.items()])
     return np.asarray(out), weights

@@ -58,7 +58,10 @@ def evaluate(actions: pd.DataFrame, truth: pd.DataFrame, fps: float,
         tl = _frame_labels(tr, "label")
         true_labels.append(tl)
         clusters.append(_frame_labels(pred, "cluster_id")[: len(tl)])
-        labels.append(_frame_labels(pred, "label")[: len(tl)])
+        # Suggestions are the machine's guesses, not labels: they never count as right.
+        named = pred["label"].where(pred["label_source"] != "suggested", "") \
+            if "label_source" in pred else pred["label"]
+        labels.append(_frame_labels(pred.assign(label=named), "label")[: len(tl)])
     precision = tp_p / n_pred if n_pred else 0.0
     recall = tp_r / n_true if n_true else 0.0
     f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0

@@ -75,42 +75,60 @@ def _limb_length(pos: np.ndarray, chain: tuple[str, ...]) -> float:
                      for a, b in zip(ix[:-1], ix[1:], strict=True)))
 
 
-def strike_frames(features: pd.DataFrame, fps: float, *, punch_speed: float = 1.5,
-                  reach: float = 0.9, kick_speed: float = 4.0, kick_height: float = 0.2,
-                  window_s: float = 0.8) -> list[tuple[int, str]]:
-    """Impact frames of one fighter's strikes, with the striking limb, from end-effector speed
-    peaks: a wrist moving outwards faster than ``punch_speed`` statures/s that then reaches
-    ``reach`` of the arm's length (impact: the farthest reach), or a toe faster than
-    ``kick_speed`` statures/s lifted above ``kick_height`` statures (impact: the highest
-    point). Speeds are relative to the pelvis, so stepping is no strike; an arm swinging to
-    balance a kick (within ``window_s``) is no punch. Sorted by frame."""
+def limb_signals(features: pd.DataFrame) -> dict[str, np.ndarray]:
+    """Per frame, in units of the fighter's stature and limb lengths (so any performer and
+    frame rate compare): ``<side>_hand_speed`` (wrist speed relative to the pelvis while the
+    arm extends, statures/s, 0 while it retracts), ``<side>_hand_reach`` (shoulder to wrist
+    over the arm's length), ``<side>_foot_speed`` (toe speed relative to the pelvis,
+    statures/s) and ``<side>_foot_height`` (toe height, statures)."""
     n = len(features)
-    if n < 5:
-        return []
     pos = features[position_columns()].to_numpy(np.float64).reshape(n, -1, 3)
     vel = features[velocity_columns()].to_numpy(np.float64).reshape(n, -1, 3)
     ix = CANONICAL_JOINTS.index
     stature = stature_of(features)
     rel_speed = np.linalg.norm(vel - vel[:, [ix("pelvis")]], axis=2) / stature
+    out: dict[str, np.ndarray] = {}
+    for side in "lr":
+        sh, wr, toe = ix(f"{side}_shoulder"), ix(f"{side}_wrist"), ix(f"{side}_toe")
+        arm = _limb_length(pos, (f"{side}_shoulder", f"{side}_elbow", f"{side}_wrist"))
+        reach = np.linalg.norm(pos[:, wr] - pos[:, sh], axis=1) / max(arm, 1e-6)
+        out[f"{side}_hand_speed"] = rel_speed[:, wr] * (
+            np.gradient(reach) > 0 if n > 1 else np.zeros(n, bool))
+        out[f"{side}_hand_reach"] = reach
+        out[f"{side}_foot_speed"] = rel_speed[:, toe]
+        out[f"{side}_foot_height"] = pos[:, toe, 1] / stature
+    return out
+
+
+def strike_frames(features: pd.DataFrame, fps: float, *, punch_speed: float = 1.5,
+                  reach: float = 0.9, kick_speed: float = 4.0, kick_height: float = 0.2,
+                  window_s: float = 0.8) -> list[tuple[int, str]]:
+    """Impact frames of one fighter's strikes, with the striking limb, from end-effector speed
+    peaks (``limb_signals``): a wrist moving outwards faster than ``punch_speed`` that then
+    reaches ``reach`` of the arm's length (impact: the farthest reach), or a toe faster than
+    ``kick_speed`` lifted above ``kick_height`` (impact: the highest point). Speeds are
+    relative to the pelvis, so stepping is no strike; an arm swinging to balance a kick
+    (within ``window_s``) is no punch. Sorted by frame."""
+    n = len(features)
+    if n < 5:
+        return []
+    sig = limb_signals(features)
     # Out and back are two speed peaks of one strike: half an out-and-back apart at least.
     near, gap = max(1, int(round(0.3 * fps))), max(1, int(round(0.15 * fps)))
     kicks: list[tuple[int, str]] = []
     for side in "lr":
-        toe = ix(f"{side}_toe")
-        peaks, _ = find_peaks(rel_speed[:, toe], height=kick_speed, distance=gap)
+        height = sig[f"{side}_foot_height"]
+        peaks, _ = find_peaks(sig[f"{side}_foot_speed"], height=kick_speed, distance=gap)
         for p in peaks:
             a, b = max(0, p - near), min(n, p + near + 1)
-            top = a + int(np.argmax(pos[a:b, toe, 1]))
-            if pos[top, toe, 1] >= kick_height * stature:
+            top = a + int(np.argmax(height[a:b]))
+            if height[top] >= kick_height:
                 kicks.append((top, f"{side}_foot"))
     punches: list[tuple[int, str]] = []
     balance = int(round(window_s * fps))
     for side in "lr":
-        sh, wr = ix(f"{side}_shoulder"), ix(f"{side}_wrist")
-        arm = _limb_length(pos, (f"{side}_shoulder", f"{side}_elbow", f"{side}_wrist"))
-        extension = np.linalg.norm(pos[:, wr] - pos[:, sh], axis=1) / max(arm, 1e-6)
-        outward = rel_speed[:, wr] * (np.gradient(extension) > 0)
-        peaks, _ = find_peaks(outward, height=punch_speed, distance=gap)
+        extension = sig[f"{side}_hand_reach"]
+        peaks, _ = find_peaks(sig[f"{side}_hand_speed"], height=punch_speed, distance=gap)
         for p in peaks:
             b = min(n, p + near + 1)
             top = p + int(np.argmax(extension[p:b]))
@@ -134,9 +152,14 @@ def strike_boundaries(s: np.ndarray, boundaries: list[int], strikes: list[int], 
     out = sorted(boundaries)
 
     def add(lo: int, hi: int) -> None:
-        lo, hi = max(lo, gap), min(hi, n - gap)
-        if hi > lo and not any(lo <= b < hi for b in out):
-            out.append(lo + int(np.argmin(s[lo:hi])))
+        lo, hi = max(lo, gap), min(hi, n - gap + 1)
+        if hi <= lo or any(lo <= b < hi for b in out):
+            return
+        frames = np.arange(lo, hi)
+        # never closer than ``gap`` to a boundary already there: no segment below the minimum
+        free = np.all(np.abs(frames[:, None] - np.array(out + [-gap])[None]) >= gap, axis=1)
+        if free.any():
+            out.append(int(frames[free][np.argmin(s[lo:hi][free])]))
             out.sort()
 
     for prev, cur in zip(strikes[:-1], strikes[1:], strict=True):

@@ -33,6 +33,7 @@ from pipeline.labels import first_per_label, load_labels
 from pipeline.metrics import evaluate, interaction_quality, load_truth, load_truth_responses
 from pipeline.parallel import map_takes
 from pipeline.repro import quantised
+from pipeline.suggest import LabelSuggester, trained_suggester
 from pipeline.schemas import (
     ACTIONS_SCHEMA,
     OFFENSE_DEFENSE_SCHEMA,
@@ -110,9 +111,18 @@ def load_frames(interim: Path, take_ids: list[str]) -> dict[str, pd.DataFrame]:
     return {t: pd.read_parquet(Path(interim) / "frames" / f"{t}.parquet") for t in take_ids}
 
 
+def suggester_of(params: Config) -> LabelSuggester:
+    """The label suggester the cluster stage uses (trained once per process)."""
+    return trained_suggester(params.document["synth"], params.cluster.suggest, params.segment,
+                             params.cluster.samples)
+
+
 def run_cluster(interim: Path, labels_dir: Path, curated: Path,
                 cfg: ClusterConfig | Mapping[str, Any],
-                taxonomy: Mapping[str, Taxon] | Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
+                taxonomy: Mapping[str, Taxon] | Mapping[str, Mapping[str, Any]],
+                suggester: LabelSuggester | None = None) -> pd.DataFrame:
+    """segments -> curated/actions.parquet; ``suggester`` (optional, ``suggester_of``) names
+    the segments no label reaches."""
     cfg, taxonomy = as_section(ClusterConfig, cfg, "cluster"), as_taxonomy(taxonomy)
     feats, fps = load_features(interim)
     seg_path = Path(interim) / "segments.parquet"
@@ -120,7 +130,7 @@ def run_cluster(interim: Path, labels_dir: Path, curated: Path,
         raise StageError(f"{seg_path}: not there; run 'ringside segment' first")
     segments = pd.read_parquet(seg_path)
     actions = build_actions(feats, load_frames(interim, sorted(feats)), segments,
-                            load_labels(labels_dir), cfg, taxonomy, fps)
+                            load_labels(labels_dir), cfg, taxonomy, fps, suggester)
     write_table(table_from_frame(actions, ACTIONS_SCHEMA), Path(curated) / "actions.parquet")
     return actions
 
@@ -179,10 +189,12 @@ def run_metrics(raw: Path, interim: Path, curated: Path, labels_dir: Path,
     labels = load_labels(labels_dir)
     frames = load_frames(interim, take_ids)
     by_count = {}
+    suggester = suggester_of(cfg)
     for k in cfg.metrics.seed_counts:
         subset = first_per_label(labels, int(k))
         segs = segment_all(feats, fps, subset, cfg.segment)
-        acts = build_actions(feats, frames, segs, subset, cfg.cluster, cfg.taxonomy, fps)
+        acts = build_actions(feats, frames, segs, subset, cfg.cluster, cfg.taxonomy, fps,
+                             suggester)
         by_count[f"seeds_{int(k)}_per_class"] = evaluate(acts, truth, any_fps, margin)
     result["by_seed_labels"] = by_count
     responses_path = Path(curated) / "responses.parquet"

@@ -132,8 +132,12 @@ def test_composed_real_takes_give_plausible_segments(real_dir, tmp_path):
     acts = pd.read_parquet(tmp_path / "curated" / "actions.parquet")
     assert set(acts["take_id"]) == {"kick_punch", "boxing_pair"}
     assert (acts["duration_s"] >= 0.15 - 1e-9).all() and (acts["duration_s"] <= 5.0 + 1e-9).all()
-    assert (acts["label_source"] == "cluster").all()
-    assert acts["label"].str.startswith("cluster_").all()
+    # Nothing labelled: every segment carries a suggestion from the synthetic repertoire,
+    # marked as such, with the classifier's confidence, and the suggested classes as clusters.
+    assert (acts["label_source"] == "suggested").all()
+    assert acts["label"].isin(list(PARAMS["taxonomy"])).all()
+    assert ((acts["confidence"] > 0) & (acts["confidence"] <= 1)).all()
+    assert (acts.groupby("cluster_id")["label"].nunique() == 1).all()
     # Boxing_Toes at 100 fps: some tens of actions in 30 s, not one long blob nor noise.
     boxing = acts[acts["take_id"] == "boxing_pair"].groupby("fighter").size()
     assert (boxing >= 10).all() and (boxing <= 200).all()
