@@ -134,8 +134,13 @@ def strike_frames(features: pd.DataFrame, fps: float, *, punch_speed: float = 1.
             top = p + int(np.argmax(extension[p:b]))
             if extension[top] >= reach and all(abs(top - k) > balance for k, _ in kicks):
                 punches.append((top, f"{side}_hand"))
+    # A fighter whose head is below 70% of its standing height is down (a fall, an arm
+    # catching it), not striking; a duck keeps the head far higher.
+    head = features["p_head_y"].to_numpy(np.float64) / stature_of(features)
     out: list[tuple[int, str]] = []
     for frame, limb in sorted(set(kicks + punches)):
+        if head[frame] < 0.7:
+            continue
         if out and out[-1][1] == limb and frame - out[-1][0] < gap:
             continue  # the same strike found from two of its speed peaks
         out.append((frame, limb))
