@@ -146,6 +146,13 @@ def timeline(actions: pd.DataFrame, store: LabelStore, take_id: str, fighter: st
     return out
 
 
+def shown_labels(labels: pd.Series, sources: pd.Series) -> list[str]:
+    """Labels as the timeline writes them: a suggestion (the classifier's guess, nobody's
+    label yet) ends in '?'."""
+    return [f"{lab}?" if src == "suggested" else str(lab)
+            for lab, src in zip(labels, sources, strict=True)]
+
+
 def relabel(seg: pd.Series, take_id: str, fighter: str, label: str) -> list[Edit]:
     return [Edit(take_id, fighter, float(seg["start_t"]), float(seg["end_t"]), "label",
                  clean_label(label))]

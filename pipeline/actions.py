@@ -18,7 +18,6 @@ from pipeline.clustering import ActionClusterer, propagate_labels
 from pipeline.config import ClusterConfig, SegmentConfig, Taxon, as_section, as_taxonomy
 from pipeline.descriptors import descriptors, segment_geometry
 from pipeline.label_store import MAX_TIME_S, LabelStoreWarning
-from pipeline.suggest import LabelSuggester, segment_strike_limbs
 from pipeline.segmentation import (
     BoundaryDetector,
     HumanEdit,
@@ -28,6 +27,7 @@ from pipeline.segmentation import (
     segments_from_boundaries,
     strike_frames,
 )
+from pipeline.suggest import LabelSuggester, segment_strike_limbs
 
 
 def human_edits(labels: pd.DataFrame, take_id: str, fighter: str, fps: float) -> HumanEdit:

@@ -33,7 +33,6 @@ from pipeline.labels import first_per_label, load_labels
 from pipeline.metrics import evaluate, interaction_quality, load_truth, load_truth_responses
 from pipeline.parallel import map_takes
 from pipeline.repro import quantised
-from pipeline.suggest import LabelSuggester, trained_suggester
 from pipeline.schemas import (
     ACTIONS_SCHEMA,
     OFFENSE_DEFENSE_SCHEMA,
@@ -41,6 +40,7 @@ from pipeline.schemas import (
     SEGMENTS_SCHEMA,
     table_from_frame,
 )
+from pipeline.suggest import LabelSuggester, trained_suggester
 from pipeline.timebase import fps_from_times
 from pipeline.timing_plots import timing_html
 

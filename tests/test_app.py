@@ -441,3 +441,30 @@ def test_a_store_others_can_write_is_reported_at_start_up(fresh):
     store.chmod(0o664)
     at = _app()
     assert any("can be written by other users" in e.value for e in at.sidebar.error)
+
+
+def test_a_suggested_label_is_shown_as_one_and_verify_makes_it_a_label(fresh):
+    path = fresh / "curated" / "actions.parquet"
+    acts = pd.read_parquet(path)
+    segs = _segments(fresh)
+    row = (acts["take_id"] == "synth_000") & (acts["fighter"] == "A") & (
+        acts["start_t"] == segs.loc[3, "start_t"])
+    acts.loc[row, ["label", "category", "label_source", "confidence"]] = [
+        "jab", "attack", "suggested", 0.42]
+    acts.to_parquet(path)
+    from annotate_app import data as d
+
+    assert d.shown_labels(pd.Series(["jab", "guard"]), pd.Series(["suggested", "human"])) == [
+        "jab?", "guard"]
+    at = _annotate(_app())
+    at.number_input(key="segment").set_value(3).run()
+    assert any("Suggested" in c.value for c in at.caption)
+    assert any("suggested" in m.value for m in at.markdown)
+    review = at.dataframe(key="review").value
+    assert "label_source" in review.columns
+    assert not _human(fresh).query("label == 'jab'").size
+    at.button(key="verify").click().run()
+    saved = _human(fresh)
+    assert ((saved["label"] == "jab") & (saved["start_t"].round(3) == round(
+        segs.loc[3, "start_t"], 3))).any()
+    assert not at.exception

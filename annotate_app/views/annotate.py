@@ -195,9 +195,11 @@ def timeline_figure() -> dict:
                 "marker": {"color": d.CATEGORY_COLOURS.get(cat, "#777"),
                            "line": {"color": "white", "width": 1}},
                 "name": cat, "legendgroup": cat, "showlegend": row == 1,
-                "text": bar_text(part["label"].tolist(), part["end_t"] - part["start_t"],
-                                 PX_PER_S),
-                "hovertext": part["label"].tolist(), "textposition": "inside",
+                "text": bar_text(d.shown_labels(part["label"], part["label_source"]),
+                                 part["end_t"] - part["start_t"], PX_PER_S),
+                "hovertext": [f"{lab} ({src})" for lab, src in
+                              zip(part["label"], part["label_source"], strict=True)],
+                "textposition": "inside",
                 "insidetextanchor": "middle", "textangle": 0,
                 "textfont": {"size": 11, "color": "white"},
                 "customdata": [[int(s), f] for s in part["segment"]],
@@ -281,6 +283,9 @@ with left:
     st.markdown(f"**{seg['label']}** ({seg['category']}, {seg['label_source']}{by}, confidence "
                 f"{seg['confidence']:.2f}{verified}) from **{seg['start_t']:.2f}** to "
                 f"**{seg['end_t']:.2f} s**, cluster {int(seg['cluster_id'])}")
+    if seg["label_source"] == "suggested":
+        st.caption("Suggested (a classifier trained on the synthetic repertoire), not a label "
+                   "yet: Verify confirms it, Relabel corrects it.")
     c1, c2 = st.columns(2)
     c1.selectbox("Label", names, key="label_choice")
     c2.text_input("or a new label", key="label_new")
@@ -330,7 +335,7 @@ two_decimals = {c: st.column_config.NumberColumn(format="%.2f")
                 for c in ("start_t", "end_t", "confidence")}
 with right:
     st.caption("Review next: least confident proposals first (click a row)")
-    st.dataframe(review[["segment", "start_t", "end_t", "label", "confidence"]],
+    st.dataframe(review[["segment", "start_t", "end_t", "label", "label_source", "confidence"]],
                  hide_index=True, key="review", selection_mode="single-row",
                  on_select=partial(_on_row, "review", review["segment"].tolist()),
                  column_config=two_decimals,
