@@ -37,11 +37,26 @@ def test_the_synthetic_generator_stays_off(project):
     assert set(frames["fighter"]) == {"A", "B"}
 
 
+def test_a_first_run_suggests_labels_and_finds_attacks(project):
+    repo, _ = project
+    acts = pd.read_parquet(repo / "data" / "curated" / "actions.parquet")
+    assert (acts["label_source"] == "suggested").all()  # nothing labelled: all suggestions
+    kicks = acts[(acts["fighter"] == "A") & (acts["category"] == "attack")]
+    assert (kicks["limb"] == "r_foot").any()  # fighter A is the kicking file
+    assert {"attack", "idle"} <= set(acts["category"])
+    responses = pd.read_parquet(repo / "data" / "curated" / "responses.parquet")
+    assert len(responses) > 0  # interactions now finds attacks to pair
+    metrics = json.loads((repo / "data" / "curated" / "metrics.json").read_text())
+    assert "nothing measured" in metrics["note"]
+
+
 def test_bouts_and_experiments_say_why_in_one_line_and_write_empty_results(project):
     repo, log = project
     lines = [ln for ln in log.splitlines() if "not played:" in ln]
     assert len(lines) == 3, log  # two bouts and the experiments
-    assert all("no labelled guard, attacks or reactions" in ln and "make app" in ln for ln in lines)
+    # The suggestions give each fighter a guard and attacks; nothing suggests a reaction in
+    # these two files (nobody is hit), so that is what the planner still lacks.
+    assert all("no labelled reactions" in ln and "make app" in ln for ln in lines)
     bout = repo / "data" / "bouts" / "long_vs_short"
     assert len(pd.read_parquet(bout / "bout.parquet")) == 0
     assert json.loads((bout / "summary.json").read_text())["played"] is False
@@ -60,7 +75,7 @@ def test_the_summary_says_what_is_missing_and_what_to_do(project):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     text = " ".join(proc.stdout.split())
     assert "takes 1" in text
-    assert "missing: fighters A and B have no labelled guard, attacks or reactions" in text
+    assert "missing: fighters A and B have no labelled reactions" in text
     assert "label some in the app (`make app`), then rebuild" in text
 
 
