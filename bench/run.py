@@ -221,6 +221,30 @@ def bench_pipeline() -> dict:
     return out
 
 
+def bench_quality() -> dict:
+    """The quality grid (bench/quality_grid.py); every cell in bench/quality_grid.json."""
+    from bench.quality_grid import OUT, quality_grid
+    from pipeline.config import load_config
+
+    result = quality_grid(load_config(Path(__file__).resolve().parents[1] / "params.yaml"),
+                          progress=None)
+    OUT.write_text(json.dumps(result, indent=2) + "\n")
+    return {"mean": result["mean"], "worst": result["worst"], "goals_met": result["goals_met"]}
+
+
+def bench_effort() -> dict:
+    """The annotation effort loop (bench/annotation_effort.py), its curve in docs/."""
+    from bench.annotation_effort import OUT, PLOT, effort, effort_html
+    from pipeline.config import load_config
+    from pipeline.io import atomic_writer
+
+    result = effort(load_config(Path(__file__).resolve().parents[1] / "params.yaml"))
+    OUT.write_text(json.dumps(result, indent=2) + "\n")
+    with atomic_writer(PLOT, "w") as fh:
+        fh.write(effort_html(result))
+    return {k: v for k, v in result.items() if k.startswith("reviewed_to_")}
+
+
 def main() -> None:
     runs = int(os.environ.get("BENCH_RUNS", "7"))
     results: dict = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0]},
@@ -243,6 +267,10 @@ def main() -> None:
          lambda: bench_bouts(3, CURATED)),
         ("engines", "both engines on 1,000 states and 10 whole bouts",
          lambda: bench_engines(CURATED)),
+        ("quality", "quality grid: 5 unseen seeds x 3, 9 minutes x 60, 120 fps",
+         bench_quality),
+        ("effort", "simulated annotator: least confident first against random",
+         bench_effort),
     ]
     for name, what, fn in groups:
         if not only or name in only:
