@@ -125,7 +125,8 @@ def effort_html(result: dict[str, Any]) -> str:
                             f"{result['seconds']:.0f} s at {result['fps']:.0f} fps)",
                       xaxis_title="segments reviewed by the annotator",
                       yaxis_title="frame label accuracy", yaxis={"range": [0, 1.01]})
-    return fig.to_html(include_plotlyjs=True, full_html=True, div_id="annotation_effort")
+    # plotly.js from its CDN: the page lives in docs/ (git), where 4.6 MB of script is too much
+    return fig.to_html(include_plotlyjs="cdn", full_html=True, div_id="annotation_effort")
 
 
 def main() -> None:
