@@ -133,7 +133,8 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
     seeds = {i: str(s) for i, s in enumerate(table["seed_label"]) if pd.notna(s)}
     labels_out, confidence = propagate_labels(embedded, seeds,
                                               n_neighbors=cfg.n_neighbors,
-                                              method=cfg.propagation, alpha=cfg.alpha)
+                                              method=cfg.propagation, alpha=cfg.alpha,
+                                              clusters=table["cluster_id"].to_numpy())
     names, sources = [], []
     for i, lab in enumerate(labels_out):
         if i in seeds:

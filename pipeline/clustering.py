@@ -134,7 +134,8 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
 
 
 def propagate_labels(embedded: np.ndarray, seeds: dict[int, str], *, n_neighbors: int = 3,
-                     method: str = "knn", alpha: float = 0.2
+                     method: str = "knn", alpha: float = 0.2,
+                     clusters: np.ndarray | None = None
                      ) -> tuple[list[str | None], np.ndarray]:
     """Labels for every row of ``embedded`` from the rows in ``seeds`` (row -> label), by
     distance-weighted nearest labelled neighbours. Returns (labels, confidence); with no
@@ -150,7 +151,25 @@ def propagate_labels(embedded: np.ndarray, seeds: dict[int, str], *, n_neighbors
         y[rows] = np.searchsorted(classes, names)
         model = LabelSpreading(kernel="knn", n_neighbors=n_neighbors, alpha=alpha,
                                max_iter=100).fit(embedded, y)
-        proba = model.label_distributions_
+        proba = np.nan_to_num(model.label_distributions_)
+        # Rows the kNN graph never links to a labelled row (a piece of the graph nobody
+        # labelled: common with one label per class) get no mass at all; argmax would call
+        # them the first class. They take their nearest labelled rows' label instead.
+        unreached = proba.sum(axis=1) <= 0
+        if unreached.any():
+            k = max(1, min(n_neighbors, len(rows)))
+            knn = KNeighborsClassifier(n_neighbors=k, weights="distance").fit(
+                embedded[rows], np.searchsorted(classes, names))
+            near = np.zeros((int(unreached.sum()), len(classes)))
+            near[:, knn.classes_] = knn.predict_proba(embedded[unreached])
+            if clusters is not None:
+                for j, i in enumerate(np.flatnonzero(unreached)):
+                    mates = [r for r in rows if clusters[r] == clusters[i]]
+                    if mates:
+                        votes = np.bincount(np.searchsorted(classes, [seeds[r] for r in mates]),
+                                            minlength=len(classes))
+                        near[j] = votes / votes.sum()
+            proba[unreached] = near
     else:
         k = max(1, min(n_neighbors, len(rows)))
         knn = KNeighborsClassifier(n_neighbors=k, weights="distance").fit(embedded[rows], names)
