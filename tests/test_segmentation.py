@@ -111,3 +111,32 @@ def test_hungarian_accuracy_counts_one_to_one():
     true = ["a"] * 6 + ["b"] * 4
     pred = [1] * 6 + [2] * 2 + [1] * 2  # cluster 1 is mostly a; cluster 2 can only be b
     assert hungarian_accuracy(true, pred) == pytest.approx(0.8)
+
+
+def test_rows_spreading_never_reaches_take_their_cluster_or_nearest_labels():
+    rng = np.random.default_rng(3)
+    # three tight groups of 10; the third is nearest the second but joined to nothing by a
+    # 3-neighbour graph, and only the first two hold labelled rows
+    X = np.concatenate([rng.normal(c, 0.01, (10, 2)) for c in ((0, 0), (10, 0), (14, 0))])
+    seeds = {0: "a", 10: "b"}
+    labels, conf = propagate_labels(X, seeds, n_neighbors=3, method="spreading")
+    assert labels[20:] == ["b"] * 10 and (conf[20:] > 0).all()  # not "a", the first class
+    clusters = np.repeat([0, 1, 0], 10)  # a clustering that put the third group with "a"
+    labels, _ = propagate_labels(X, seeds, n_neighbors=3, method="spreading", clusters=clusters)
+    assert labels[20:] == ["a"] * 10 and labels[10:20] == ["b"] * 10
+
+
+def test_strike_boundaries_give_every_strike_its_own_short_segment():
+    from pipeline.segmentation import strike_boundaries
+
+    s = 1.0 + 0.1 * np.sin(np.arange(600) / 7.0)  # never at rest: no boundary of its own
+    out = strike_boundaries(s, [100, 104], [300, 330, 500], window=48, gap=9)
+    edges = [0, *out, 600]
+    for hit in (300, 330, 500):
+        a = max(b for b in edges if b <= hit)
+        z = min(b for b in edges if b > hit)
+        assert z - a <= 2 * 48 and sum(a <= h < z for h in (300, 330, 500)) == 1
+    assert 100 in out and 104 in out  # what was there stays
+    assert all(b - a >= 4 for a, b in zip(out[:-1], out[1:], strict=True))
+    added = [b for b in out if b not in (100, 104)]
+    assert all(abs(b - o) >= 9 for b in added for o in out if o != b)
