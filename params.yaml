@@ -46,7 +46,11 @@ cluster:
   # Label suggestions for segments nobody labelled (label_source 'suggested'): a random
   # forest trained on a synthetic repertoire generated from this seed (the generator's
   # numbers are the synth section's), so own captures with synth off get them too.
-  suggest: {seed: 1414, takes: 2, seconds: 90, fps: 60, trees: 200}
+  # committee: a propagated label the forest disputes loses confidence (its probability of
+  # that label over its best one's): the review list then needs about a third fewer segments
+  # (README "Annotation effort"), but fewer propagated defenses pass interactions'
+  # min_defense_confidence, so fewer attack/defense pairs are found. Off by default.
+  suggest: {seed: 1414, takes: 2, seconds: 90, fps: 60, trees: 200, committee: false}
 
 interactions:
   window: {before_s: 0.1, after_s: 0.15}   # a defense must start in [attack start - before, impact + after]

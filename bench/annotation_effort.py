@@ -12,6 +12,7 @@ the table is measured. Suggestions never count: before the first round the accur
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import tempfile
@@ -33,7 +34,7 @@ from pipeline.suggest import LabelSuggester
 ROOT = Path(__file__).resolve().parents[1]
 OUT = Path(__file__).resolve().parent / "annotation_effort.json"
 PLOT = ROOT / "docs" / "annotation_effort.html"
-SEED = 613371  # one of the quality grid's seeds nobody tuned on
+SEED = 613371  # one of the quality grid's seeds nobody tuned on (the loop was tried on 777)
 BATCH = 10
 TARGETS = (0.95, 0.98)
 
@@ -90,22 +91,36 @@ def needed(curve: list[dict[str, Any]], target: float) -> int | None:
     return next((p["reviewed"] for p in curve if p["accuracy"] >= target), None)
 
 
-def effort(cfg: Config, *, seed: int = SEED, takes: int = 1, seconds: float = 90.0,
+def with_committee(cfg: Config, on: bool) -> Config:
+    """``cfg`` with ``cluster.suggest.committee`` set to ``on``."""
+    suggest = dataclasses.replace(cfg.cluster.suggest, committee=on)
+    return dataclasses.replace(cfg, cluster=dataclasses.replace(cfg.cluster, suggest=suggest))
+
+
+# The orders compared: the review list as params.yaml has it, the review list with the
+# suggester's committee doubt, and random.
+ORDERS = {"least_confident": ("least_confident", False),
+          "least_confident_committee": ("least_confident", True), "random": ("random", False)}
+
+
+def effort(cfg: Config, *, seed: int = SEED, takes: int = 1, seconds: float = 60.0,
            fps: float = 60.0) -> dict[str, Any]:
     suggester = suggester_of(cfg)
     with tempfile.TemporaryDirectory(prefix="ringside-effort-") as tmp, warnings.catch_warnings():
         warnings.simplefilter("ignore")
         world = synthetic_world(cfg.document["synth"], Path(tmp), seed=seed, takes=takes,
                                 seconds=seconds, fps=fps, labels_per_class=0)
-        curves = {o: annotate(cfg, world, o, suggester, seed=seed)
-                  for o in ("least_confident", "random")}
+        curves = {name: annotate(with_committee(cfg, committee), world, order, suggester,
+                                 seed=seed)
+                  for name, (order, committee) in ORDERS.items()}
     out: dict[str, Any] = {"seed": seed, "takes": takes, "seconds": seconds, "fps": fps,
                            "batch": BATCH, "curves": curves}
     for t in TARGETS:
-        key = f"{round(t * 100)}"
-        lc, rnd = needed(curves["least_confident"], t), needed(curves["random"], t)
-        out[f"reviewed_to_{key}"] = {"least_confident": lc, "random": rnd,
-                                     "ratio": round(lc / rnd, 3) if lc and rnd else None}
+        rnd = needed(curves["random"], t)
+        row: dict[str, Any] = {name: needed(c, t) for name, c in curves.items()}
+        for name in ("least_confident", "least_confident_committee"):
+            row[f"{name}_ratio"] = round(row[name] / rnd, 3) if row[name] and rnd else None
+        out[f"reviewed_to_{round(t * 100)}"] = row
     return out
 
 
@@ -113,7 +128,8 @@ def effort_html(result: dict[str, Any]) -> str:
     import plotly.graph_objects as go
 
     fig = go.Figure()
-    for order, colour in (("least_confident", "#c0392b"), ("random", "#2471a3")):
+    for order, colour in (("least_confident", "#c0392b"), ("least_confident_committee", "#e67e22"),
+                          ("random", "#2471a3")):
         c = result["curves"][order]
         fig.add_trace(go.Scatter(x=[p["reviewed"] for p in c], y=[p["accuracy"] for p in c],
                                  mode="lines+markers", name=order.replace("_", " "),

@@ -27,7 +27,7 @@ from pipeline.segmentation import (
     segments_from_boundaries,
     strike_frames,
 )
-from pipeline.suggest import LabelSuggester, segment_strike_limbs
+from pipeline.suggest import LabelSuggester, best_of, segment_strike_limbs
 
 
 def human_edits(labels: pd.DataFrame, take_id: str, fighter: str, fps: float) -> HumanEdit:
@@ -118,7 +118,8 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
     suggested: list[str | None] = [None] * len(table)
     sure = np.zeros(len(table))
     if suggester is not None:
-        suggested, sure = suggester.suggest(X, strike_limbs or None, taxa)
+        opinion = suggester.proba(X, strike_limbs or None, taxa)
+        suggested, sure = best_of(opinion, suggester.classes_)
     named = list(table["seed_label"].where(table["seed_label"].notna(), None))
     if suggester is not None and not any(v is not None for v in named):
         # Nobody labelled anything: the suggester's classes are the clusters (segments
@@ -135,6 +136,12 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
                                               n_neighbors=cfg.n_neighbors,
                                               method=cfg.propagation, alpha=cfg.alpha,
                                               clusters=table["cluster_id"].to_numpy())
+    if suggester is not None and seeds and cfg.suggest.committee:
+        # Two labellers' doubt: a propagated label the suggester would not give is less sure
+        # (the review list, least confident first, puts it before the others).
+        doubt = suggester.agreement(opinion, labels_out)
+        doubt[list(seeds)] = 1.0  # annotators' labels are sure
+        confidence = confidence * doubt
     names, sources = [], []
     for i, lab in enumerate(labels_out):
         if i in seeds:

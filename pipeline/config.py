@@ -105,6 +105,7 @@ class SuggestConfig:
     seconds: float = bounds(gt=0)
     fps: float = bounds(gt=0)
     trees: int = bounds(ge=1)
+    committee: bool
 
 
 @dataclass(frozen=True)

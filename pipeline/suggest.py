@@ -53,17 +53,36 @@ class LabelSuggester(BaseEstimator, ClassifierMixin):
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         return self.forest_.predict_proba(np.asarray(X, dtype=np.float64))
 
-    def suggest(self, X: np.ndarray, strike_limbs: Sequence[str | None] | None = None,
-                taxonomy: Mapping[str, Taxon] | None = None) -> tuple[list[str], np.ndarray]:
-        """(label, confidence) for every row of ``X``. With ``strike_limbs`` (per row, the
+    def proba(self, X: np.ndarray, strike_limbs: Sequence[str | None] | None = None,
+              taxonomy: Mapping[str, Taxon] | None = None) -> np.ndarray:
+        """Class probabilities (columns: ``classes_``). With ``strike_limbs`` (per row, the
         limb of the strike found in the segment, or None) and the ``taxonomy``, the evidence
         decides the kind: a segment holding a strike gets an attack of that limb, one
         holding none gets no attack; the classifier picks among what remains."""
         proba = self.predict_proba(X)
         if strike_limbs is not None and taxonomy is not None:
             proba = constrained(proba, self.classes_, strike_limbs, taxonomy)
-        best = proba.argmax(axis=1)
-        return [str(self.classes_[i]) for i in best], proba[np.arange(len(best)), best]
+        return proba
+
+    def suggest(self, X: np.ndarray, strike_limbs: Sequence[str | None] | None = None,
+                taxonomy: Mapping[str, Taxon] | None = None) -> tuple[list[str], np.ndarray]:
+        """(label, confidence) for every row of ``X`` (see ``proba``)."""
+        return best_of(self.proba(X, strike_limbs, taxonomy), self.classes_)
+
+    def agreement(self, proba: np.ndarray, labels: Sequence[str | None]) -> np.ndarray:
+        """Per row, how far the suggester goes along with ``labels``: its probability of
+        that label over its best one's (1 where it agrees or does not know the label)."""
+        index = {c: i for i, c in enumerate(self.classes_)}
+        out = np.ones(len(labels))
+        for r, lab in enumerate(labels):
+            if lab in index and proba[r].max() > 0:
+                out[r] = proba[r, index[lab]] / proba[r].max()
+        return out
+
+
+def best_of(proba: np.ndarray, classes: Sequence[str]) -> tuple[list[str], np.ndarray]:
+    best = proba.argmax(axis=1)
+    return [str(classes[i]) for i in best], proba[np.arange(len(best)), best]
 
 
 def constrained(proba: np.ndarray, classes: Sequence[str], strike_limbs: Sequence[str | None],
