@@ -48,7 +48,7 @@ def segment_geometry(features: pd.DataFrame, frames: pd.DataFrame,
 
 # Which limb strikes and how hard, whatever the phase the segment's boundaries cut it at:
 # per limb, the peak speed and reach (``limb_signals``) over the segment.
-STRIKE_WEIGHT = 0.5  # chosen on the default data and seed 777 (1.5: label accuracy 0.87 -> 0.91)
+STRIKE_WEIGHT = 0.5  # on the default data and seed 777: label accuracy 0.91 (1.5: 0.87)
 _STRIKE_SIGNALS = ("l_hand_speed", "l_hand_reach", "r_hand_speed", "r_hand_reach",
                    "l_foot_speed", "l_foot_height", "r_foot_speed", "r_foot_height")
 
