@@ -92,6 +92,7 @@ stages:
       - segment.cut_min_speed
       - segment.cut_max_deviation
       - segment.activity
+      - segment.strikes
     outs:
       - ${data.interim}/segments.parquet
   cluster:
@@ -104,9 +105,18 @@ stages:
       - pipeline/clustering.py
       - pipeline/descriptors.py
       - pipeline/actions.py
+      # the label suggester and the synthetic repertoire it learns from
+      - pipeline/suggest.py
+      - pipeline/rehearsal.py
+      - pipeline/segmentation.py
+      - pipeline/synth
     params:
+      - segment
+      - synth
+      - cluster.suggest
       - cluster.n_clusters
       - cluster.k_range
+      - cluster.min_cluster_size
       - cluster.pca_variance
       - cluster.method
       - cluster.affinity_neighbors
@@ -182,8 +192,10 @@ stages:
       - segment.cut_min_speed
       - segment.cut_max_deviation
       - segment.activity
+      - segment.strikes
       - cluster.n_clusters
       - cluster.k_range
+      - cluster.min_cluster_size
       - cluster.pca_variance
       - cluster.method
       - cluster.affinity_neighbors
@@ -192,6 +204,7 @@ stages:
       - cluster.propagation
       - cluster.n_neighbors
       - cluster.alpha
+      - cluster.suggest
       - cluster.unknown_category
       - metrics.boundary_margin_s
       - metrics.seed_counts

@@ -26,10 +26,14 @@ segment:
   cut_min_speed: 0.4       # ... from above this (m/s) ...
   cut_max_deviation: 0.05  # ... with the upper body this close to neutral (m): a cut action
   activity: {pose_weight: 5.0, root_weight: 0.7, yaw_weight: 0.0, pelvis_weight: 5.0}  # turning to follow the opponent is part of the guard
+  # Strikes as boundary evidence (units of the fighter's stature and limb lengths, so any
+  # performer and frame rate): every strike gets a boundary within window_s on each side.
+  strikes: {punch_speed: 1.5, reach: 0.9, kick_speed: 4.0, kick_height: 0.2, window_s: 0.8}
 
 cluster:
   n_clusters: 25           # or auto (best silhouette in k_range)
   k_range: [10, 40]
+  min_cluster_size: 3      # a short capture gets no more clusters than segments / this
   pca_variance: 0.98
   method: spectral         # spectral (k-means on a kNN graph's spectral embedding) or kmeans
   affinity_neighbors: 10
@@ -39,6 +43,14 @@ cluster:
   n_neighbors: 20
   alpha: 0.1
   unknown_category: transition
+  # Label suggestions for segments nobody labelled (label_source 'suggested'): a random
+  # forest trained on a synthetic repertoire generated from this seed (the generator's
+  # numbers are the synth section's), so own captures with synth off get them too.
+  # committee: a propagated label the forest disputes loses confidence (its probability of
+  # that label over its best one's): the review list then needs about a third fewer segments
+  # (README "Annotation effort"), but fewer propagated defenses pass interactions'
+  # min_defense_confidence, so fewer attack/defense pairs are found. Off by default.
+  suggest: {seed: 1414, takes: 2, seconds: 90, fps: 60, trees: 200, committee: false}
 
 interactions:
   window: {before_s: 0.1, after_s: 0.15}   # a defense must start in [attack start - before, impact + after]

@@ -222,6 +222,30 @@ def bench_pipeline() -> dict:
     return out
 
 
+def bench_quality() -> dict:
+    """The quality grid (bench/quality_grid.py); every cell in bench/quality_grid.json."""
+    from bench.quality_grid import OUT, quality_grid
+    from pipeline.config import load_config
+
+    result = quality_grid(load_config(Path(__file__).resolve().parents[1] / "params.yaml"),
+                          progress=None)
+    OUT.write_text(json.dumps(result, indent=2) + "\n")
+    return {"mean": result["mean"], "worst": result["worst"], "goals_met": result["goals_met"]}
+
+
+def bench_effort() -> dict:
+    """The annotation effort loop (bench/annotation_effort.py), its curve in docs/."""
+    from bench.annotation_effort import OUT, PLOT, effort, effort_html
+    from pipeline.config import load_config
+    from pipeline.io import atomic_writer
+
+    result = effort(load_config(Path(__file__).resolve().parents[1] / "params.yaml"))
+    OUT.write_text(json.dumps(result, indent=2) + "\n")
+    with atomic_writer(PLOT, "w") as fh:
+        fh.write(effort_html(result))
+    return {k: v for k, v in result.items() if k.startswith("reviewed_to_")}
+
+
 def main() -> None:
     runs = int(os.environ.get("BENCH_RUNS", "7"))
     results: dict = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0]},
@@ -246,6 +270,10 @@ def main() -> None:
          lambda: bench_engines(CURATED)),
         ("feet", "feet: contact speed, skating, junctions, torsos, bvhio, with and without locks",
          lambda: bench_feet(max(3, runs // 2))),
+        ("quality", "quality grid: 5 unseen seeds x 3, 9 minutes x 60, 120 fps",
+         bench_quality),
+        ("effort", "simulated annotator: least confident first against random",
+         bench_effort),
     ]
     for name, what, fn in groups:
         if not only or name in only:

@@ -27,8 +27,10 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
     def __init__(self, *, n_clusters: int | str = 25, k_range: Sequence[int] = (10, 40),
                  n_components: int | float = 0.98, n_init: int = 10,
                  feature_weights: np.ndarray | None = None, method: str = "spectral",
-                 affinity_neighbors: int = 10, random_state: int = 0) -> None:
+                 affinity_neighbors: int = 10, min_cluster_size: int = 1,
+                 random_state: int = 0) -> None:
         self.n_clusters = n_clusters
+        self.min_cluster_size = min_cluster_size
         self.method = method
         self.affinity_neighbors = affinity_neighbors
         self.feature_weights = feature_weights
@@ -71,7 +73,9 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
                     best = (score, k)
             k = best[1] if best else 2
         elif isinstance(self.n_clusters, int) and self.n_clusters >= 1:
-            k = min(self.n_clusters, X.shape[0])
+            # A class is something that recurs: a short capture of a few actions gets no
+            # more classes than it has segments per ``min_cluster_size``.
+            k = min(self.n_clusters, max(2, X.shape[0] // max(1, int(self.min_cluster_size))))
         else:
             raise ValueError(f"ActionClusterer: n_clusters must be a positive int or 'auto', "
                              f"got {self.n_clusters!r}")
@@ -107,7 +111,11 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
     @staticmethod
     def _seeded_centres(z: np.ndarray, y: Sequence[object], k: int) -> np.ndarray | None:
         named = [(i, v) for i, v in enumerate(y) if v is not None and v != -1 and v == v]
-        classes = sorted({str(v) for _, v in named})
+        counts: dict[str, int] = {}
+        for _, v in named:
+            counts[str(v)] = counts.get(str(v), 0) + 1
+        # Fewer clusters than named classes: the most frequent classes get the centres.
+        classes = sorted(counts, key=lambda c: (-counts[c], c))
         if not classes:
             return None
         centres = [z[[i for i, v in named if str(v) == c]].mean(axis=0) for c in classes[:k]]
@@ -126,7 +134,8 @@ class ActionClusterer(BaseEstimator, ClusterMixin):
 
 
 def propagate_labels(embedded: np.ndarray, seeds: dict[int, str], *, n_neighbors: int = 3,
-                     method: str = "knn", alpha: float = 0.2
+                     method: str = "knn", alpha: float = 0.2,
+                     clusters: np.ndarray | None = None
                      ) -> tuple[list[str | None], np.ndarray]:
     """Labels for every row of ``embedded`` from the rows in ``seeds`` (row -> label), by
     distance-weighted nearest labelled neighbours. Returns (labels, confidence); with no
@@ -142,7 +151,25 @@ def propagate_labels(embedded: np.ndarray, seeds: dict[int, str], *, n_neighbors
         y[rows] = np.searchsorted(classes, names)
         model = LabelSpreading(kernel="knn", n_neighbors=n_neighbors, alpha=alpha,
                                max_iter=100).fit(embedded, y)
-        proba = model.label_distributions_
+        proba = np.nan_to_num(model.label_distributions_)
+        # Rows the kNN graph never links to a labelled row (a piece of the graph nobody
+        # labelled: common with one label per class) get no mass at all; argmax would call
+        # them the first class. They take their nearest labelled rows' label instead.
+        unreached = proba.sum(axis=1) <= 0
+        if unreached.any():
+            k = max(1, min(n_neighbors, len(rows)))
+            knn = KNeighborsClassifier(n_neighbors=k, weights="distance").fit(
+                embedded[rows], np.searchsorted(classes, names))
+            near = np.zeros((int(unreached.sum()), len(classes)))
+            near[:, knn.classes_] = knn.predict_proba(embedded[unreached])
+            if clusters is not None:
+                for j, i in enumerate(np.flatnonzero(unreached)):
+                    mates = [r for r in rows if clusters[r] == clusters[i]]
+                    if mates:
+                        votes = np.bincount(np.searchsorted(classes, [seeds[r] for r in mates]),
+                                            minlength=len(classes))
+                        near[j] = votes / votes.sum()
+            proba[unreached] = near
     else:
         k = max(1, min(n_neighbors, len(rows)))
         knn = KNeighborsClassifier(n_neighbors=k, weights="distance").fit(embedded[rows], names)

@@ -70,6 +70,15 @@ class ActivityWeights:
 
 
 @dataclass(frozen=True)
+class StrikeEvidence:
+    punch_speed: float = bounds(ge=0)   # statures/s: a wrist this fast ...
+    reach: float = bounds(gt=0, le=1)   # ... reaching this share of the arm's length
+    kick_speed: float = bounds(ge=0)    # statures/s: a toe this fast ...
+    kick_height: float = bounds(ge=0)   # ... this high (statures) is a kick
+    window_s: float = bounds(gt=0)      # a strike gets boundaries within this before and after
+
+
+@dataclass(frozen=True)
 class SegmentConfig:
     threshold: float = bounds(gt=0)
     rest_ratio: float = bounds(gt=0, le=1)
@@ -81,11 +90,22 @@ class SegmentConfig:
     cut_min_speed: float = bounds(ge=0)
     cut_max_deviation: float = bounds(ge=0)
     activity: ActivityWeights
+    strikes: StrikeEvidence
 
     def detector_params(self) -> dict[str, float]:
         """The keyword arguments of ``BoundaryDetector`` (all but ``fps``)."""
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
-                if f.name != "activity"}
+                if f.name not in ("activity", "strikes")}
+
+
+@dataclass(frozen=True)
+class SuggestConfig:
+    seed: int = bounds(ge=0)            # the synthetic repertoire's own seed
+    takes: int = bounds(ge=1)
+    seconds: float = bounds(gt=0)
+    fps: float = bounds(gt=0)
+    trees: int = bounds(ge=1)
+    committee: bool
 
 
 @dataclass(frozen=True)
@@ -93,6 +113,7 @@ class ClusterConfig:
     # More classes than a capture has actions runs for minutes to no use: capped at 500.
     n_clusters: int | Literal["auto"] = bounds(ge=2, le=500)
     k_range: tuple[int, int] = bounds(ge=2, le=500)
+    min_cluster_size: int = bounds(ge=1)
     pca_variance: float = bounds(gt=0, le=1)
     method: Literal["spectral", "kmeans"]
     affinity_neighbors: int = bounds(ge=1)
@@ -102,6 +123,7 @@ class ClusterConfig:
     n_neighbors: int = bounds(ge=1)
     alpha: float = bounds(gt=0, lt=1)
     unknown_category: Category
+    suggest: SuggestConfig
 
 
 @dataclass(frozen=True)
