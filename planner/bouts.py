@@ -72,7 +72,9 @@ def unplayable(curated: Path) -> str | None:
     path = Path(curated) / "actions.parquet"
     if not path.exists():
         return None  # load_library names the missing table
-    actions = pd.read_parquet(path, columns=["fighter", "label", "category"])
+    actions = pd.read_parquet(path)
+    if "label_source" in actions:  # suggestions are for annotators to confirm, not to plan from
+        actions = actions[actions["label_source"] != "suggested"]
     lacking: dict[tuple[str, ...], list[str]] = {}
     for fighter in ("A", "B"):
         mine = actions[actions["fighter"] == fighter]

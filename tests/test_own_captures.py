@@ -54,9 +54,9 @@ def test_bouts_and_experiments_say_why_in_one_line_and_write_empty_results(proje
     repo, log = project
     lines = [ln for ln in log.splitlines() if "not played:" in ln]
     assert len(lines) == 3, log  # two bouts and the experiments
-    # The suggestions give each fighter a guard and attacks; nothing suggests a reaction in
-    # these two files (nobody is hit), so that is what the planner still lacks.
-    assert all("no labelled reactions" in ln and "make app" in ln for ln in lines)
+    # The suggestions name guards and attacks, but the planner plans from confirmed labels only.
+    assert all("no labelled guard, attacks or reactions" in ln and "make app" in ln
+               for ln in lines)
     bout = repo / "data" / "bouts" / "long_vs_short"
     assert len(pd.read_parquet(bout / "bout.parquet")) == 0
     assert json.loads((bout / "summary.json").read_text())["played"] is False
@@ -75,7 +75,7 @@ def test_the_summary_says_what_is_missing_and_what_to_do(project):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     text = " ".join(proc.stdout.split())
     assert "takes 1" in text
-    assert "missing: fighters A and B have no labelled reactions" in text
+    assert "missing: fighters A and B have no labelled guard, attacks or reactions" in text
     assert "label some in the app (`make app`), then rebuild" in text
 
 
@@ -93,11 +93,16 @@ def test_status_is_clean_and_a_second_repro_runs_nothing(project):
     ([("A", "rest", "idle"), ("A", "jab", "attack"), ("A", "head_hit", "reaction"),
       ("B", "cluster_03", "transition")],
      "fighter A has no labelled guard; fighter B has no labelled guard, attacks or reactions"),
+    ([("A", "guard", "idle", "human"), ("A", "jab", "attack", "human"),
+      ("A", "head_hit", "reaction", "human"), ("B", "guard", "idle", "human"),
+      ("B", "cross", "attack", "human"), ("B", "body_hit", "reaction", "suggested")],
+     "fighter B has no labelled reactions"),
 ])
 def test_unplayable_names_what_each_fighter_lacks(tmp_path, rows, expected):
     from planner.bouts import unplayable
 
-    pd.DataFrame(rows, columns=["fighter", "label", "category"]).to_parquet(
+    columns = ["fighter", "label", "category", "label_source"][:len(rows[0])]
+    pd.DataFrame(rows, columns=columns).to_parquet(
         tmp_path / "actions.parquet")
     reason = unplayable(tmp_path)
     if expected is None:
