@@ -4,7 +4,9 @@ data:
                            # Point at your own captures (another folder) to ingest those.
   interim: data/interim
   labels: data/labels
-  jobs: 2                  # processes for per-take stages (ingest, features); 1 = no pool
+  jobs: 2                  # workers for batch work (takes, experiments, crowds); 1 = this process
+  backend: dask            # dask (a LocalCluster of `jobs` workers), processes or inline;
+                           # --scheduler tcp://HOST:PORT or RINGSIDE_SCHEDULER: a running cluster
 
 ingest:
   strict: false            # true: the first bad take fails the stage instead of being reported
@@ -240,3 +242,16 @@ experiments:
     long_vs_long: [long, long]
     outboxer_vs_infighter: [outboxer, infighter]
     infighter_vs_infighter: [infighter, infighter]
+
+# Crowd scenes (`ringside crowd`): pairs fighting side by side, each in its own area.
+crowd:
+  clearance_m: 1.5         # fighters of different pairs never closer than this (pelvis to pelvis)
+  area_m: 6.0              # the disc each pair fights in (diameter); a bout leaving it is replanned
+  attempts: 8              # bouts planned per pair (seeds drawn in turn) before the crowd fails
+  scene:                   # the `crowd` DVC stage's scene
+    fighters: 16
+    arena_m: [24, 24]
+    styles: "long:1,short:1,outboxer:1,infighter:1"
+    seconds: 20
+    seed: 18
+    show_pair: 0

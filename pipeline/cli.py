@@ -31,6 +31,18 @@ console = Console(stderr=True)
 F = TypeVar("F", bound=Callable[..., Any])
 
 ParamsOpt = Annotated[Path, typer.Option("--params", help="params.yaml to read")]
+SchedulerOpt = Annotated[str | None, typer.Option(
+    "--scheduler", help="a running Dask cluster, tcp://HOST:PORT (default: RINGSIDE_SCHEDULER, "
+    "else data.backend with data.jobs workers)")]
+
+
+def _executor(data: Any, scheduler: str | None) -> Any:
+    """The executor of a command (pipeline/executor.py), saying where the work runs."""
+    from pipeline.executor import open_executor
+
+    return open_executor(data.backend, data.jobs, scheduler,
+                         announce=lambda where: console.print(f"running {where}",
+                                                              highlight=False))
 
 
 def one_line_errors(func: F) -> F:
@@ -86,6 +98,7 @@ def ingest(
     out: Annotated[Path, typer.Option(help="interim folder")] = Path("data/interim"),
     strict: Annotated[bool | None, typer.Option(
         "--strict/--no-strict", help="fail on the first bad take (default: ingest.strict)")] = None,
+    scheduler: SchedulerOpt = None,
     params: ParamsOpt = Path("params.yaml"),
 ) -> None:
     """Parse every take's BVH files into frames/<take>.parquet (canonical joints, metres)."""
@@ -96,7 +109,7 @@ def ingest(
     if strict is None:
         strict = cfg.ingest.strict
     bar, advance = _stage_progress("ingest", len(discover_takes(raw)))
-    with bar:
+    with _executor(cfg.data, scheduler), bar:
         report = run_ingest(raw, out, skeletons=cfg.skeletons, strict=strict, progress=advance,
                             jobs=cfg.data.jobs)
     console.print(f"ingest: {report.takes_read} take(s), {report.frames} frame rows, "
@@ -306,14 +319,16 @@ def summary(
 def features(
     interim: Annotated[Path, typer.Option(help="interim folder (frames/ in, features/ out)")] = Path(
         "data/interim"),
+    scheduler: SchedulerOpt = None,
     params: ParamsOpt = Path("params.yaml"),
 ) -> None:
     """Per-frame kinematic and opponent-relative features of every take."""
     from pipeline.stages import run_features
 
-    jobs = load_config(params).data.jobs
+    data = load_config(params).data
+    jobs = data.jobs
     bar, advance = _stage_progress("features", len(list((interim / "frames").glob("*.parquet"))))
-    with bar:
+    with _executor(data, scheduler), bar:
         done = run_features(interim, advance, jobs=jobs)
     console.print(f"features: {len(done)} take(s) -> {interim / 'features'}")
 
@@ -499,6 +514,7 @@ def experiments(
     bouts_per_matchup: Annotated[int | None, typer.Option(
         "--bouts", help="default: experiments.bouts")] = None,
     engine: Annotated[str, typer.Option(help="compiled or reference (the same bouts)")] = "compiled",
+    scheduler: SchedulerOpt = None,
     params: ParamsOpt = Path("params.yaml"),
 ) -> None:
     """The paper's experiments: seeded bouts per matchup, the four claims checked."""
@@ -524,7 +540,7 @@ def experiments(
     total = int(ex["bouts"]) * len(ex["matchups"])
     jobs = int(doc["data"]["jobs"])
     bar, advance = _stage_progress("experiments", total, "bouts")
-    with bar:
+    with _executor(config.data, scheduler), bar:
         report = run_experiments(tables, doc, jobs, advance, engine)
     write_experiments(report, out)
     frame = experiments_frame(report)
@@ -534,6 +550,63 @@ def experiments(
         console.print(f"{name}: {'holds' if c['holds'] else 'does not hold'} "
                       f"({', '.join(f'{k} {v}' for k, v in c.items() if k != 'holds')})")
     console.print(f"-> {out / 'experiments.json'}, {out / 'experiments.html'}")
+
+
+@app.command()
+@one_line_errors
+def crowd(
+    tables: Annotated[Path, typer.Option("--tables", help="curated tables")] = Path("data/curated"),
+    raw: Annotated[Path, typer.Option(help="source take folders (for the BVH clips)")] = Path(
+        "data/raw"),
+    fighters: Annotated[int | None, typer.Option(help="how many (even); default: crowd.scene")] = None,
+    arena: Annotated[tuple[float, float] | None, typer.Option(
+        help="width and depth in metres, e.g. --arena 24 24; default: crowd.scene")] = None,
+    styles: Annotated[str | None, typer.Option(
+        help="style mix, names with weights: long:2,short:1; default: crowd.scene")] = None,
+    seconds: Annotated[float | None, typer.Option(help="length of the scene")] = None,
+    seed: Annotated[int | None, typer.Option(help="placement, pairing and every bout's seed")] = None,
+    show: Annotated[int | None, typer.Option(help="the pair crowd.html shows in 3-D")] = None,
+    out: Annotated[Path, typer.Option(help="folder to write")] = Path("data/crowd"),
+    scheduler: SchedulerOpt = None,
+    params: ParamsOpt = Path("params.yaml"),
+) -> None:
+    """Plan a crowd: N fighters in pairs, each pair in its own area of a W x D arena."""
+    from planner.bouts import unplayable
+    from planner.crowd import CrowdSpec, parse_mix
+    from planner.crowd import check_spec as check_crowd
+    from planner.crowd_scene import run_crowd, write_crowd
+
+    config = load_config(params)
+    cc, scene = config.crowd, config.crowd.scene
+    spec = CrowdSpec(
+        fighters=scene.fighters if fighters is None else fighters,
+        arena=tuple(scene.arena_m if arena is None else arena),  # type: ignore[arg-type]
+        mix=parse_mix(scene.styles if styles is None else styles, list(config.planner.styles)),
+        seconds=scene.seconds if seconds is None else seconds,
+        seed=scene.seed if seed is None else seed, clearance_m=cc.clearance_m,
+        area_m=cc.area_m, attempts=cc.attempts)
+    check_crowd(spec)
+    show_pair = scene.show_pair if show is None else show
+    if not 0 <= show_pair < spec.fighters // 2:
+        raise RingsideError(f"--show: expected a pair number 0-{spec.fighters // 2 - 1}, "
+                            f"found {show_pair}")
+    if out.exists() and not out.is_dir():
+        raise RingsideError(f"--out: {out} is a file; expected a folder to write into")
+    reason = unplayable(tables)
+    if reason:
+        raise RingsideError(f"crowd not planned: {reason}")
+    bar, advance = _stage_progress("crowd", spec.fighters // 2, "pairs")
+    with _executor(config.data, scheduler) as ex:
+        where = {"backend": ex.backend, "workers": ex.workers}
+        with bar:
+            result = run_crowd(spec, tables, raw, config.document, advance)
+    with console.status("writing the crowd"):
+        summary = write_crowd(result, out, show_pair, clearance_m=cc.clearance_m, extra=where)
+    console.print(f"crowd: {summary['fighters']} fighters in {summary['pairs']} pairs, "
+                  f"{summary['hits']} hits, {summary['defenses']} defenses, pairs at least "
+                  f"{summary['closest_between_pairs_m']:.2f} m apart; planned in "
+                  f"{summary['wall_s']:.1f} s ({summary['ms_per_boxer_frame']:.2f} ms per "
+                  f"boxer-frame) -> {out}/crowd.parquet, fighters/, crowd.html")
 
 
 def main() -> None:  # pragma: no cover - entry point

@@ -54,6 +54,8 @@ class DataConfig:
     interim: str
     labels: str
     jobs: int = bounds(ge=1, le=256)
+    # Where batch work runs (pipeline/executor.py); a --scheduler address overrides it.
+    backend: Literal["inline", "processes", "dask"]
 
 
 @dataclass(frozen=True)
@@ -267,6 +269,26 @@ class ExperimentsConfig:
 
 
 @dataclass(frozen=True)
+class CrowdScene:
+    """The default crowd of the `crowd` DVC stage (the command's options say the same)."""
+
+    fighters: int = bounds(ge=2, le=10_000)
+    arena_m: tuple[float, float] = bounds(gt=0)
+    styles: str
+    seconds: float = bounds(gt=0, le=3600)
+    seed: int = bounds(ge=0)
+    show_pair: int = bounds(ge=0)
+
+
+@dataclass(frozen=True)
+class CrowdConfig:
+    clearance_m: float = bounds(gt=0)
+    area_m: float = bounds(gt=0)
+    attempts: int = bounds(ge=1, le=100)
+    scene: CrowdScene
+
+
+@dataclass(frozen=True)
 class Config:
     """Every section of params.yaml, checked; ``source`` is the file it came from and
     ``document`` the parsed YAML (for the generator and the planner, which take mappings)."""
@@ -284,6 +306,7 @@ class Config:
     planner: PlannerConfig
     bouts: BoutsConfig
     experiments: ExperimentsConfig
+    crowd: CrowdConfig
     source: str = field(default="params.yaml", compare=False)
     document: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
 

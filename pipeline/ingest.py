@@ -19,8 +19,8 @@ import numpy as np
 import pyarrow as pa
 
 from pipeline.bvh import BVHError, BVHWarning, Motion, read_bvh
+from pipeline.executor import map_jobs
 from pipeline.io import write_json, write_table
-from pipeline.parallel import map_takes
 from pipeline.repro import quantised
 from pipeline.schemas import FRAMES_SCHEMA
 from pipeline.skeleton import (
@@ -242,7 +242,7 @@ def ingest(raw: Path, out: Path, *, skeletons: Mapping[str, Mapping[str, str]] |
     frames_dir.mkdir(parents=True, exist_ok=True)
     report = IngestReport()
     work = functools.partial(ingest_one, frames_dir=frames_dir, skeletons=skeletons)
-    results = map_takes(work, folders, jobs=jobs, names=[f.name for f in folders],
+    results = map_jobs(work, folders, jobs=jobs, names=[f.name for f in folders],
                         catch=TAKE_ERRORS, progress=progress)
     for folder, result in zip(folders, results, strict=True):
         if isinstance(result, BaseException):

@@ -166,3 +166,23 @@ BOUT_SCHEMA = _schema("bout", [
     pa.field("source_fighter", pa.string(), nullable=False),
     pa.field("source_segment", pa.int32(), nullable=False),
 ])
+
+CROWD_SCHEMA = _schema("crowd", [
+    pa.field("fighter", pa.string(), nullable=False),  # f000, f001, ...
+    pa.field("pair", pa.int32(), nullable=False),
+    pa.field("opponent", pa.string(), nullable=False),
+    pa.field("style", pa.string(), nullable=False),
+    pa.field("performer", pa.string(), nullable=False),  # A or B: whose captures it moves with
+    pa.field("step", pa.int32(), nullable=False),
+    pa.field("label", pa.string(), nullable=False),
+    pa.field("category", pa.string(), nullable=False),
+    pa.field("start_t", pa.float64(), nullable=False),
+    pa.field("end_t", pa.float64(), nullable=False),
+    pa.field("interrupted", pa.bool_(), nullable=False),
+    pa.field("hit_landed", pa.bool_(), nullable=True),  # strikes only
+    pa.field("x", pa.float64(), nullable=False),  # arena metres, at the action's start
+    pa.field("z", pa.float64(), nullable=False),
+    pa.field("yaw", pa.float64(), nullable=False),  # degrees; 0 faces +z
+    pa.field("source_take", pa.string(), nullable=False),
+    pa.field("source_segment", pa.int32(), nullable=False),
+])

@@ -125,6 +125,12 @@ def resolve_joint_map(joint_names: Sequence[str], override: Mapping[str, str] | 
     return {c: index[mapping[c]] for c in CANONICAL_JOINTS}
 
 
+def scale_of_stature(stature: float) -> float:
+    """Metres per file unit: the unit that makes a rig ``stature`` file units tall (all its
+    joints, top to bottom) a person's height, 1-2.4 m; 1 when none does."""
+    return next((v for v in UNIT_SCALE.values() if 1.0 <= stature * v <= 2.4), 1.0)
+
+
 @dataclass(frozen=True)
 class UnitGuess:
     units: str

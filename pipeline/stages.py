@@ -26,12 +26,12 @@ from pipeline.config import (
     config_from_document,
 )
 from pipeline.errors import RingsideError
+from pipeline.executor import map_jobs
 from pipeline.features import take_features
 from pipeline.interactions import delay_histogram, offense_defense, take_responses
 from pipeline.io import write_json, write_table
 from pipeline.labels import first_per_label, load_labels
 from pipeline.metrics import evaluate, interaction_quality, load_truth, load_truth_responses
-from pipeline.parallel import map_takes
 from pipeline.repro import quantised
 from pipeline.schemas import (
     ACTIONS_SCHEMA,
@@ -67,7 +67,7 @@ def run_features(interim: Path, progress: Progress = None, jobs: int = 1) -> lis
     out_dir = Path(interim) / "features"
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = _take_files(Path(interim) / "frames", "frames", "ringside ingest")
-    done = [str(r) for r in map_takes(functools.partial(_features_of, out_dir=out_dir), paths,
+    done = [str(r) for r in map_jobs(functools.partial(_features_of, out_dir=out_dir), paths,
                                       jobs=jobs, names=[p.stem for p in paths], progress=progress)]
     for stale in out_dir.glob("*.parquet"):
         if stale.stem not in done:

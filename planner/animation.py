@@ -13,7 +13,7 @@ import pandas as pd
 import plotly.graph_objects as go
 
 from pipeline.bvh import read_bvh
-from pipeline.skeleton import UNIT_SCALE, auto_joint_map
+from pipeline.skeleton import auto_joint_map, scale_of_stature
 from pipeline.stick_figure import (
     FIGHTER_COLOURS,
     bar_text,
@@ -24,27 +24,34 @@ from pipeline.stick_figure import (
 )
 
 
+def bvh_positions(path: Path) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """(parents, positions (F, J, 3) in metres, frame time, head joint index) of a BVH file."""
+    m = read_bvh(path)
+    pos = m.positions()
+    stature = float(np.median(pos[:, :, 1].max(axis=1) - pos[:, :, 1].min(axis=1)))
+    scale = scale_of_stature(stature)
+    head = auto_joint_map(m.joint_names).get("head")
+    # No joint called head: the topmost joint of the first frame stands for it.
+    index = m.joint_names.index(head) if head else int(np.argmax(pos[0, :, 1]))
+    return m.parents, pos * scale, m.frame_time, index
+
+
 def bout_positions(folder: Path) -> dict[str, tuple[np.ndarray, np.ndarray, float, int]]:
     """fighter -> (parents, positions (F, J, 3) in metres, frame time, head joint index)."""
-    out = {}
-    for f in ("A", "B"):
-        m = read_bvh(Path(folder) / f"{f}.bvh")
-        pos = m.positions()
-        stature = float(np.median(pos[:, :, 1].max(axis=1) - pos[:, :, 1].min(axis=1)))
-        # The file's units: the one that makes the performer a person's height.
-        scale = next((v for v in UNIT_SCALE.values() if 1.0 <= stature * v <= 2.4), 1.0)
-        head = auto_joint_map(m.joint_names).get("head")
-        # No joint called head: the topmost joint of the first frame stands for it.
-        index = m.joint_names.index(head) if head else int(np.argmax(pos[0, :, 1]))
-        out[f] = (m.parents, pos * scale, m.frame_time, index)
-    return out
+    return {f: bvh_positions(Path(folder) / f"{f}.bvh") for f in ("A", "B")}
 
 
 def bout_figure(folder: Path, fps: float = 15.0) -> dict:
     """The animation of the bout in ``folder`` at ``fps`` frames per second (a plotly dict):
     side-on to the mean line between the fighters, fixed axes, a floor, play, pause, slider."""
-    data = bout_positions(folder)
     table = pd.read_parquet(Path(folder) / "bout.parquet")
+    return pair_figure(bout_positions(folder), table, f"bout {table['bout_id'].iloc[0]}", fps)
+
+
+def pair_figure(data: dict[str, tuple[np.ndarray, np.ndarray, float, int]],
+                table: pd.DataFrame, title: str, fps: float = 15.0) -> dict:
+    """Two fighters ``data`` ("A", "B": see :func:`bout_positions`) with their actions
+    (``table``: fighter, label, start_t, end_t) as a 3-D animation (a plotly dict)."""
     dt = data["A"][2]
     n = min(len(data["A"][1]), len(data["B"][1]))
     step = max(1, int(round(1.0 / (fps * dt))))
@@ -74,7 +81,7 @@ def bout_figure(folder: Path, fps: float = 15.0) -> dict:
     frames = [{"name": f"{k * dt:.2f}", "data": traces(int(k)), "traces": moving} for k in idx]
     return {"data": floor + traces(0), "frames": frames, "layout": {
         "scene": scene, "height": 640, "uirevision": "bout", "template": "plotly_white",
-        "title": {"text": f"bout {table['bout_id'].iloc[0]}"},
+        "title": {"text": title},
         "margin": {"l": 0, "r": 0, "t": 40, "b": 0},
         "legend": {"x": 0.01, "y": 0.95, "bgcolor": "rgba(255,255,255,0.7)"},
         "updatemenus": [{"type": "buttons", "x": 0.01, "y": 0.02, "xanchor": "left",

@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from pipeline.executor import map_jobs
 from pipeline.io import atomic_writer, write_json, write_table
-from pipeline.parallel import map_takes
 from pipeline.schemas import BOUT_SCHEMA, table_from_frame
 from planner.bout import Bout, run_bout
 from planner.export import export_bvh
@@ -210,7 +210,7 @@ def run_experiments(curated: Path, params: Mapping[str, Any], jobs: int = 1,
             spec = BoutSpec(f"{name}_{k:02d}", sa, sb, seconds, seed0 + k)
             jobs_list.append((spec, str(Path(curated).resolve()), dict(cfg), (a, b), engine))
             names.append(spec.bout_id)
-    results = map_takes(_one, jobs_list, jobs=jobs, names=names, progress=progress)
+    results = map_jobs(_one, jobs_list, jobs=jobs, names=names, progress=progress)
     per: dict[str, Any] = {}
     for (spec, _, _, styles, _), r in zip(jobs_list, results, strict=True):
         name = spec.bout_id.rsplit("_", 1)[0]
