@@ -173,19 +173,47 @@ def open_executor(backend: str = "dask", jobs: int = 1, scheduler: str | None = 
             ex = stack.enter_context(_remote(address))
             where = f"dask: scheduler {address}, {ex.workers} worker(s)"
         elif backend == "dask" and jobs > 1:
-            ex = stack.enter_context(_local_cluster(jobs))
-            where = f"dask: LocalCluster of {jobs} worker processes"
+            ex = LocalDaskExecutor(jobs, stack, announce)
+            where = ""  # said when the cluster starts
         elif backend == "inline" or jobs <= 1:
             ex, where = InlineExecutor(), "in this process"
         else:
             ex, where = ProcessExecutor(jobs), f"{jobs} local processes"
-        if announce:
+        if announce and where:
             announce(where + (f", dashboard {ex.dashboard}" if ex.dashboard else ""))
         token = _ACTIVE.set(ex)
         try:
             yield ex
         finally:
             _ACTIVE.reset(token)
+
+
+class LocalDaskExecutor:
+    """A LocalCluster of ``workers`` processes, started by the first map of more than one
+    job (a single take or pair runs in this process: a cluster costs seconds to start)."""
+
+    backend = "dask"
+
+    def __init__(self, workers: int, stack: contextlib.ExitStack,
+                 announce: Callable[[str], None] | None) -> None:
+        self.workers, self._stack, self._announce = workers, stack, announce
+        self._dask: DaskExecutor | None = None
+
+    @property
+    def dashboard(self) -> str | None:
+        return self._dask.dashboard if self._dask else None
+
+    def map(self, fn: Callable[[T], R], items: Sequence[T], *, names: Sequence[str],
+            catch: tuple[type[BaseException], ...] = (),
+            progress: Callable[[str], None] | None = None) -> list[R | BaseException]:
+        if len(items) <= 1:
+            return InlineExecutor().map(fn, items, names=names, catch=catch, progress=progress)
+        if self._dask is None:
+            self._dask = self._stack.enter_context(_local_cluster(self.workers))
+            if self._announce:
+                self._announce(f"dask: LocalCluster of {self.workers} worker processes, "
+                               f"dashboard {self._dask.dashboard}")
+        return self._dask.map(fn, items, names=names, catch=catch, progress=progress)
 
 
 @contextlib.contextmanager
@@ -211,6 +239,7 @@ def _remote(address: str) -> Iterator[DaskExecutor]:
         raise ExecutorError(f"--scheduler / {SCHEDULER_VARIABLE}: expected an address such as "
                             f"tcp://HOST:8786, found {address!r}")
     try:
+        _probe(address, CONNECT_TIMEOUT_S)
         client = Client(address, timeout=CONNECT_TIMEOUT_S)
     except (OSError, TimeoutError, ValueError) as exc:
         raise ExecutorError(f"--scheduler {address}: no Dask scheduler answered within "
@@ -218,6 +247,24 @@ def _remote(address: str) -> Iterator[DaskExecutor]:
                             f"(`dask scheduler`) or fix the address") from None
     with client:
         yield DaskExecutor(client, dashboard=_dashboard(client))
+
+
+def _probe(address: str, timeout: float) -> None:
+    """Ask the scheduler who it is, all within ``timeout`` seconds. Client(timeout=) alone
+    bounds only the TCP connection: a port that accepts and never speaks hangs it."""
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def identity() -> None:
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity"})
+            await comm.read()
+        finally:
+            await comm.close()
+
+    asyncio.run(asyncio.wait_for(identity(), timeout))
 
 
 def _dashboard(client: Any) -> str | None:

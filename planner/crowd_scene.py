@@ -136,7 +136,8 @@ def crowd_summary(run: CrowdRun, closest: float) -> dict[str, Any]:
                       "heading_deg": round(math.degrees(p.theta), 3), "seed": r.seed,
                       "attempts": r.attempts, "hits": [r.summary["hits"][s] for s in SIDES],
                       "defenses": [r.summary["defenses"][s] for s in SIDES],
-                      "nodes": r.summary["nodes"]})
+                      "nodes": r.summary["nodes"], "worker": r.worker,
+                      "seconds": round(r.seconds, 3)})
     planning = sum(r.seconds for r in run.results)
     frames = 30.0 * spec.seconds * spec.fighters  # boxer-frames at the planner's 30 Hz
     return {
