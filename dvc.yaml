@@ -255,3 +255,34 @@ stages:
     metrics:
       - data/bouts/experiments.json:
           cache: false
+  # The default crowd scene (crowd.scene in params.yaml). summary.json is written beside the
+  # declared files but not declared: it holds wall-clock planning seconds.
+  crowd:
+    cmd: ringside crowd --tables data/curated --raw ${data.raw} --out data/crowd
+    deps:
+      - data/curated/actions.parquet
+      - data/curated/offense_defense.parquet
+      - data/curated/action_graph.parquet
+      - ${data.raw}
+      - planner/library.py
+      - planner/styles.py
+      - planner/game.py
+      - planner/search.py
+      - planner/kernel.py
+      - planner/packed.py
+      - planner/compiled.py
+      - planner/decide.py
+      - planner/bout.py
+      - planner/export.py
+      - planner/animation.py
+      - planner/crowd.py
+      - planner/crowd_scene.py
+      - pipeline/stick_figure.py
+    params:
+      - planner
+      - graph.blend_frames
+      - crowd
+    outs:
+      - data/crowd/crowd.parquet
+      - data/crowd/fighters
+      - data/crowd/crowd.html

@@ -488,21 +488,41 @@ def bouts(
     tables: Annotated[Path, typer.Option("--tables", help="curated tables")] = Path("data/curated"),
     raw: Annotated[Path, typer.Option(help="source take folders")] = Path("data/raw"),
     out: Annotated[Path, typer.Option(help="folder of bout folders")] = Path("data/bouts"),
+    scheduler: SchedulerOpt = None,
     params: ParamsOpt = Path("params.yaml"),
 ) -> None:
     """The bouts listed under bouts.list in params.yaml, each into its own folder."""
-    from planner.bouts import bout_specs, run_bouts
+    from pipeline.executor import map_jobs
+    from planner.bouts import bout_specs
 
-    doc = load_config(params).document
-    bar, advance = _stage_progress("bouts", len(bout_specs(doc)), "bouts")
-    with bar:
-        report = run_bouts(tables, raw, out, doc, advance)
+    config = load_config(params)
+    doc = config.document
+    ids = [spec.bout_id for spec in bout_specs(doc)]
+    bar, advance = _stage_progress("bouts", len(ids), "bouts")
+    jobs = [(tables, raw, out, _one_bout(doc, bout_id)) for bout_id in ids]
+    report: dict[str, Any] = {}
+    with _executor(config.data, scheduler), bar:
+        for part in map_jobs(_run_bouts_job, jobs, names=ids, progress=advance):
+            report.update(part)  # type: ignore[arg-type]
     for bout_id, s in report.items():
         if s.get("played") is False:
             console.print(f"{bout_id}: not played: {s['reason']}", highlight=False, soft_wrap=True)
             continue
         console.print(f"{bout_id}: {s['styles']['A']} vs {s['styles']['B']}, hits "
                       f"{s['hits']['A']}-{s['hits']['B']}, mean distance {s['mean_distance_m']:.2f} m")
+
+
+def _one_bout(doc: Any, bout_id: str) -> dict[str, Any]:
+    """params with ``bouts.list`` cut down to one bout (one job of `ringside bouts`)."""
+    bouts = dict(doc["bouts"])
+    bouts["list"] = {bout_id: bouts["list"][bout_id]}
+    return {**doc, "bouts": bouts}
+
+
+def _run_bouts_job(job: tuple[Path, Path, Path, dict[str, Any]]) -> dict[str, Any]:
+    from planner.bouts import run_bouts
+
+    return run_bouts(*job)
 
 
 @app.command()
@@ -574,7 +594,7 @@ def crowd(
     from planner.bouts import unplayable
     from planner.crowd import CrowdSpec, parse_mix
     from planner.crowd import check_spec as check_crowd
-    from planner.crowd_scene import run_crowd, write_crowd
+    from planner.crowd_scene import run_crowd, write_crowd, write_unplayed_crowd
 
     config = load_config(params)
     cc, scene = config.crowd, config.crowd.scene
@@ -594,7 +614,9 @@ def crowd(
         raise RingsideError(f"--out: {out} is a file; expected a folder to write into")
     reason = unplayable(tables)
     if reason:
-        raise RingsideError(f"crowd not planned: {reason}")
+        write_unplayed_crowd(out, reason)
+        console.print(f"crowd: not played: {reason}", highlight=False, soft_wrap=True)
+        return
     bar, advance = _stage_progress("crowd", spec.fighters // 2, "pairs")
     with _executor(config.data, scheduler) as ex:
         where = {"backend": ex.backend, "workers": ex.workers}

@@ -120,6 +120,26 @@ def write_crowd(run: CrowdRun, out: Path, show_pair: int, *, clearance_m: float,
     return summary
 
 
+def write_unplayed_crowd(out: Path, reason: str) -> dict[str, Any]:
+    """The explicit empty result of a crowd the tables cannot plan (unlabelled captures): no
+    rows, no fighters, the reason in summary.json and crowd.html."""
+    from html import escape
+
+    out = Path(out)
+    write_table(CROWD_SCHEMA.empty_table(), out / "crowd.parquet")
+    fighters_dir = out / "fighters"
+    fighters_dir.mkdir(parents=True, exist_ok=True)
+    for stale in fighters_dir.glob("*.bvh"):
+        stale.unlink()
+    summary = {"played": False, "reason": reason}
+    write_json(summary, out / "summary.json")
+    with atomic_writer(out / "crowd.html") as fh:
+        fh.write(f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>Crowd not "
+                 f"planned</title></head>\n<body><h1>Crowd not planned</h1>\n<p>{escape(reason)}"
+                 f"</p></body></html>\n")
+    return summary
+
+
 def crowd_summary(run: CrowdRun, closest: float) -> dict[str, Any]:
     spec = run.layout.spec
     workers: dict[str, dict[str, float]] = {}

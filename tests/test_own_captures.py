@@ -40,7 +40,7 @@ def test_the_synthetic_generator_stays_off(project):
 def test_bouts_and_experiments_say_why_in_one_line_and_write_empty_results(project):
     repo, log = project
     lines = [ln for ln in log.splitlines() if "not played:" in ln]
-    assert len(lines) == 3, log  # two bouts and the experiments
+    assert len(lines) == 4, log  # two bouts, the experiments and the crowd
     assert all("no labelled guard, attacks or reactions" in ln and "make app" in ln for ln in lines)
     bout = repo / "data" / "bouts" / "long_vs_short"
     assert len(pd.read_parquet(bout / "bout.parquet")) == 0
@@ -52,6 +52,11 @@ def test_bouts_and_experiments_say_why_in_one_line_and_write_empty_results(proje
     report = json.loads((repo / "data" / "bouts" / "experiments.json").read_text())
     assert report["played"] is False and report["matchups"] == {} and report["claims"] == {}
     assert "not played" in (repo / "data" / "bouts" / "experiments.html").read_text()
+    crowd = repo / "data" / "crowd"
+    assert len(pd.read_parquet(crowd / "crowd.parquet")) == 0
+    assert json.loads((crowd / "summary.json").read_text())["played"] is False
+    assert not list((crowd / "fighters").iterdir())
+    assert "not planned" in (crowd / "crowd.html").read_text()
 
 
 def test_the_summary_says_what_is_missing_and_what_to_do(project):

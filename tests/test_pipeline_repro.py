@@ -15,8 +15,8 @@ ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 STAGES = ["synth", "ingest", "labels", "features", "segment", "cluster", "interactions",
           "graph", "metrics", "bouts@long_vs_short", "bouts@outboxer_vs_infighter",
-          "experiments"]
-PLANNED = {"bouts@long_vs_short", "bouts@outboxer_vs_infighter", "experiments"}
+          "experiments", "crowd"]
+PLANNED = {"bouts@long_vs_short", "bouts@outboxer_vs_infighter", "experiments", "crowd"}
 
 
 def _sh(cwd: Path, *cmd: str) -> subprocess.CompletedProcess:
@@ -40,6 +40,7 @@ def _copy_repo(dest: Path, seed: int = 99) -> Path:
     params["data"]["jobs"] = 1
     params["bouts"]["seconds"] = 3
     params["experiments"].update(bouts=1, seconds=3)
+    params["crowd"]["scene"].update(fighters=4, seconds=3)
     (dest / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     assert _sh(dest, "git", "init", "-q").returncode == 0
     assert _sh(dest, "git", "add", "-A").returncode == 0
