@@ -31,6 +31,7 @@ pages = [
     st.Page(str(here / "timing.py"), title="Timing", url_path="timing"),
     st.Page(str(here / "agreement.py"), title="Agreement", url_path="agreement"),
     st.Page(str(here / "bouts.py"), title="Bouts", url_path="bouts"),
+    st.Page(str(here / "crowd.py"), title="Crowd", url_path="crowd"),
     st.Page(str(here / "rebuild.py"), title="Rebuild", url_path="rebuild"),
 ]
 

@@ -66,6 +66,10 @@ class DataRoot:
             raise ValueError(f"unknown bout {bout_id!r}")
         return self.bouts_dir / bout_id
 
+    @property
+    def crowd_dir(self) -> Path:
+        return self.root / "crowd"
+
     def takes(self) -> list[str]:
         return sorted(p.stem for p in self.frames_dir.glob("*.parquet"))
 

@@ -217,7 +217,6 @@ class PairResult:
     seed: int  # the bout seed used
     attempts: int
     steps: pd.DataFrame  # the bout's rows in arena coordinates
-    track: np.ndarray  # (T, 7) t, A x z yaw, B x z yaw in arena coordinates
     motions: dict[str, Motion]  # "A", "B" in arena coordinates
     roots: np.ndarray  # (2, F, 2) both root ground tracks in metres (arena)
     summary: dict[str, Any]
@@ -271,19 +270,12 @@ def plan_pair(job: PairJob) -> PairResult:
     rows = [next(src[f]) for f in table["fighter"]]
     table["source_take"] = [r[0] for r in rows]
     table["source_segment"] = [int(r[1]) for r in rows]
-    track = bout.track.copy()
-    for c in (1, 4):
-        track[:, c], track[:, c + 1] = _turn(track[:, c] - mid[0], track[:, c + 1] - mid[1],
-                                             p.theta)
-        track[:, c] += cx
-        track[:, c + 1] += cz
-        track[:, c + 2] = track[:, c + 2] + p.theta
     placed_roots = np.stack([_root_ground(placed[f]) for f in ("A", "B")])
     s = bout.summary
     summary = {"hits": s["hits"], "defenses": s["defenses"], "attacks": s["attacks"],
                "nodes": s["nodes"], "decisions": s["decisions"],
                "mean_distance_m": s["mean_distance_m"], "search_s": s["search_s"]}
-    return PairResult(p, seed, p.seeds.index(seed) + 1, table, track, placed, placed_roots,
+    return PairResult(p, seed, p.seeds.index(seed) + 1, table, placed, placed_roots,
                       summary, time.perf_counter() - t0, _worker(), _peak_mb())
 
 

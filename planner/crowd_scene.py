@@ -10,6 +10,7 @@ the same inputs on any backend and any number of workers.
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections.abc import Callable, Mapping
@@ -112,11 +113,11 @@ def write_crowd(run: CrowdRun, out: Path, show_pair: int, *, clearance_m: float,
     for stale in fighters_dir.glob("*.bvh"):
         if stale.name not in ids:
             stale.unlink()
-    with atomic_writer(out / "crowd.html") as fh:
-        fh.write(crowd_html(run, table, fighters_dir, show_pair))
     summary = crowd_summary(run, closest)
     summary.update(extra or {})
-    write_json(summary, out / "summary.json")
+    write_json(summary, out / "summary.json")  # first: the page reads its layout
+    with atomic_writer(out / "crowd.html") as fh:
+        fh.write(crowd_html(out, show_pair))
     return summary
 
 
@@ -180,46 +181,59 @@ def crowd_summary(run: CrowdRun, closest: float) -> dict[str, Any]:
 STYLE_COLOURS = ("#c62828", "#1565c0", "#2e7d32", "#ef6c00", "#6a1b9a", "#00838f", "#5d4037")
 
 
-def overview_figure(run: CrowdRun, table: pd.DataFrame, hz: float = 5.0) -> dict:
-    """The arena from above: every fighter at ``hz`` over the scene, areas drawn, a slider."""
-    spec = run.layout.spec
-    styles = list(spec.mix)
+def _ground_tracks(folder: Path, fighters: list[str], hz: float) -> tuple[np.ndarray, ...]:
+    """Times (T,) and every fighter's root x, z (N, T) at ``hz``, from its BVH file."""
+    from pipeline.bvh import read_bvh
+    from planner.crowd import _root_ground
+
+    xs, zs, t = [], [], np.zeros(0)
+    for fid in fighters:
+        m = read_bvh(Path(folder) / "fighters" / f"{fid}.bvh")
+        step = max(1, int(round(1.0 / (hz * m.frame_time))))
+        g = _root_ground(m)[::step]
+        t = np.arange(len(g)) * step * m.frame_time
+        xs.append(g[:, 0])
+        zs.append(g[:, 1])
+    n = min(len(x) for x in xs)
+    return t[:n], np.array([x[:n] for x in xs]), np.array([z[:n] for z in zs])
+
+
+def overview_figure(folder: Path, hz: float = 5.0) -> dict:
+    """The arena from above (a plotly dict): every fighter at ``hz`` over the scene, read
+    back from its BVH file, the pairs' areas drawn, play, pause and a slider."""
+    folder = Path(folder)
+    summary = json.loads((folder / "summary.json").read_text())
+    table = pd.read_parquet(folder / "crowd.parquet", columns=["fighter", "pair", "style"])
+    who = table.drop_duplicates("fighter").sort_values("fighter")
+    styles = list(summary["styles"])
     colour = {s: STYLE_COLOURS[k % len(STYLE_COLOURS)] for k, s in enumerate(styles)}
-    track_t = run.results[0].track[:, 0]
-    idx = np.arange(0, len(track_t), max(1, int(round(30.0 / hz))))
-    ids, xs, zs, cols, texts = [], [], [], [], []
-    for r in run.results:
-        for k in range(2):
-            fid = fighter_id(r.pair.fighters[k])
-            ids.append(fid)
-            xs.append(r.track[idx, 1 + 3 * k])
-            zs.append(r.track[idx, 2 + 3 * k])
-            cols.append(colour[r.pair.styles[k]])
-            texts.append(f"{fid} ({r.pair.styles[k]}, pair {r.pair.pair})")
-    x, z = np.array(xs), np.array(zs)
+    t, x, z = _ground_tracks(folder, who["fighter"].tolist(), hz)
+    texts = [f"{f} ({s}, pair {p})" for f, s, p in zip(who["fighter"], who["style"], who["pair"],
+                                                      strict=True)]
+    cols = [colour[s] for s in who["style"]]
 
     def points(i: int) -> dict:
         return {"type": "scatter", "mode": "markers", "x": np.round(x[:, i], 3).tolist(),
                 "y": np.round(z[:, i], 3).tolist(), "text": texts, "hoverinfo": "text",
                 "marker": {"color": cols, "size": 9}, "showlegend": False}
 
-    shapes = [{"type": "rect", "x0": 0, "y0": 0, "x1": spec.arena[0], "y1": spec.arena[1],
-               "line": {"color": "#444"}}]
-    for r in run.results:
-        cx, cz = r.pair.centre
-        h = spec.area_m / 2
+    w, d = summary["arena_m"]
+    h = summary["area_m"] / 2
+    shapes = [{"type": "rect", "x0": 0, "y0": 0, "x1": w, "y1": d, "line": {"color": "#444"}}]
+    for p in summary["per_pair"]:
+        cx, cz = p["area_centre_m"]
         shapes.append({"type": "circle", "x0": cx - h, "x1": cx + h, "y0": cz - h, "y1": cz + h,
                        "line": {"color": "#bbb", "dash": "dot"}})
     legend = [{"type": "scatter", "mode": "markers", "x": [None], "y": [None], "name": s,
                "marker": {"color": colour[s], "size": 9}} for s in styles]
-    frames = [{"name": f"{track_t[i]:.1f}", "data": [points(k)], "traces": [0]}
-              for k, i in enumerate(idx)]
+    frames = [{"name": f"{t[i]:.1f}", "data": [points(i)], "traces": [0]} for i in range(len(t))]
     return {"data": [points(0)] + legend, "frames": frames, "layout": {
-        "title": {"text": f"{spec.fighters} fighters, {len(run.results)} pairs, "
-                          f"{spec.seconds:g} s (seed {spec.seed}): the arena from above"},
-        "xaxis": {"range": [-0.5, spec.arena[0] + 0.5], "title": "x (m)"},
-        "yaxis": {"range": [-0.5, spec.arena[1] + 0.5], "title": "z (m)", "scaleanchor": "x"},
-        "shapes": shapes, "height": 700, "template": "plotly_white",
+        "title": {"text": f"{summary['fighters']} fighters, {summary['pairs']} pairs, "
+                          f"{summary['seconds']:g} s (seed {summary['seed']}): the arena "
+                          f"from above"},
+        "xaxis": {"range": [-0.5, w + 0.5], "title": "x (m)"},
+        "yaxis": {"range": [-0.5, d + 0.5], "title": "z (m)", "scaleanchor": "x"},
+        "shapes": shapes, "height": 700, "template": "plotly_white", "uirevision": "crowd",
         "updatemenus": [{"type": "buttons", "x": 0.0, "y": -0.08, "xanchor": "left",
                          "direction": "left", "buttons": [
             {"label": "play", "method": "animate",
@@ -234,31 +248,31 @@ def overview_figure(run: CrowdRun, table: pd.DataFrame, hz: float = 5.0) -> dict
                                for f in frames]}]}}
 
 
-def pair_view(run: CrowdRun, table: pd.DataFrame, fighters_dir: Path, show_pair: int,
-              fps: float = 10.0) -> dict:
-    """One pair in 3-D, read back from its fighters' BVH files (arena coordinates)."""
+def pair_view(folder: Path, pair: int, fps: float = 10.0) -> dict:
+    """One pair in 3-D (a plotly dict), read back from its fighters' BVH files."""
     from planner.animation import bvh_positions, pair_figure
 
-    r = run.results[show_pair]
-    ids = [fighter_id(k) for k in r.pair.fighters]
-    data = {side: bvh_positions(fighters_dir / f"{fid}.bvh") for side, fid in zip(SIDES, ids,
-                                                                                  strict=True)}
-    mine = table[table["pair"] == r.pair.pair].copy()
+    folder = Path(folder)
+    table = pd.read_parquet(folder / "crowd.parquet")
+    mine = table[table["pair"] == pair].copy()
+    if mine.empty:
+        raise CrowdError(f"{folder}: no pair {pair} in crowd.parquet")
+    ids = {perf: g["fighter"].iloc[0] for perf, g in mine.groupby("performer")}
+    style = {perf: g["style"].iloc[0] for perf, g in mine.groupby("performer")}
+    data = {side: bvh_positions(folder / "fighters" / f"{ids[side]}.bvh") for side in SIDES}
     mine["fighter"] = mine["performer"]
-    title = (f"pair {r.pair.pair}: {ids[0]} ({r.pair.styles[0]}, red) vs {ids[1]} "
-             f"({r.pair.styles[1]}, blue)")
+    title = (f"pair {pair}: {ids['A']} ({style['A']}, red) vs {ids['B']} ({style['B']}, blue)")
     return pair_figure(data, mine, title, fps)
 
 
-def crowd_html(run: CrowdRun, table: pd.DataFrame, fighters_dir: Path, show_pair: int) -> str:
+def crowd_html(folder: Path, show_pair: int) -> str:
     """``crowd.html``: the overview above the chosen pair's 3-D view; standalone, fixed div
     ids, so the same crowd gives the same bytes."""
     import plotly.graph_objects as go
 
-    top = go.Figure(overview_figure(run, table)).to_html(include_plotlyjs=True,
-                                                        full_html=False, div_id="crowd",
-                                                        auto_play=False)
-    pair = go.Figure(pair_view(run, table, fighters_dir, show_pair)).to_html(
+    top = go.Figure(overview_figure(folder)).to_html(include_plotlyjs=True, full_html=False,
+                                                     div_id="crowd", auto_play=False)
+    pair = go.Figure(pair_view(folder, show_pair)).to_html(
         include_plotlyjs=False, full_html=False, div_id="crowd_pair", auto_play=False)
     colours = ", ".join(f"{s} {c}" for s, c in FIGHTER_COLOURS.items())
     return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>Ringside crowd</title>"

@@ -22,6 +22,7 @@ from typer.testing import CliRunner
 from pipeline.bvh import read_bvh
 from pipeline.cli import app
 from pipeline.executor import open_executor
+from pipeline.io import write_json
 from pipeline.schemas import CROWD_SCHEMA
 from planner.crowd import CrowdError, CrowdSpec, _root_ground, lay_out, parse_mix
 from planner.crowd_scene import run_crowd, write_crowd
@@ -215,3 +216,45 @@ def test_frame_of_the_table_is_sorted_and_complete(data, tmp_path):
     write_crowd(small, tmp_path / "c", 0, clearance_m=1.5)
     assert sorted(p.name for p in (tmp_path / "c" / "fighters").iterdir()) == ["f000.bvh",
                                                                               "f001.bvh"]
+
+
+def test_the_app_shows_the_crowd(data, tmp_path, monkeypatch):
+    import shutil
+
+    from streamlit.testing.v1 import AppTest
+
+    root = tmp_path / "data"
+    shutil.copytree(data / "labels", root / "labels")
+    monkeypatch.setenv("RINGSIDE_DATA", str(root))
+    monkeypatch.chdir(ROOT)
+    app_file = str(ROOT / "annotate_app" / "app.py")
+
+    def crowd_page() -> AppTest:
+        at = AppTest.from_file(app_file, default_timeout=60)
+        at.session_state["annotator"] = "ann"
+        at.run()
+        at.switch_page("views/crowd.py").run()
+        assert not at.exception, at.exception
+        return at
+
+    assert "No crowd yet" in crowd_page().info[0].value
+    with open_executor("inline"):
+        run = run_crowd(spec(fighters=4, arena=(14.0, 8.0), seconds=3.0, seed=2),
+                        data / "curated", data / "raw", PARAMS)
+    summary = write_crowd(run, root / "crowd", 0, clearance_m=1.5)
+    at = crowd_page()
+    shown = {m.label: m.value for m in at.metric}
+    assert shown["fighters"] == "4" and shown["hits"] == str(summary["hits"])
+    assert at.selectbox(key="crowd_pair_pick").value == 0
+    assert len(at.get("plotly_chart")) == 2
+    overview = json.loads(at.get("plotly_chart")[0].proto.spec)
+    assert len(overview["data"][0]["x"]) == 4  # every fighter in the arena
+    assert len(overview["layout"]["shapes"]) == 1 + 2  # the arena and both pairs' areas
+    at.selectbox(key="crowd_pair_pick").select(1).run()
+    assert not at.exception
+    pair = json.loads(at.get("plotly_chart")[1].proto.spec)
+    assert pair["layout"]["title"]["text"].startswith("pair 1: ")
+    assert at.query_params["pair"] in ("1", ["1"])  # a deep link keeps the pair
+    write_json({"played": False, "reason": "nobody labelled a guard"},
+               root / "crowd" / "summary.json")
+    assert "not planned: nobody labelled a guard" in crowd_page().info[0].value
