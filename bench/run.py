@@ -21,6 +21,7 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.app import bench_app
+from bench.crowd import bench_crowd
 from bench.fixtures import SHARED_REAL, irregular_boxing_file, long_boxing_file
 from bench.planner import bench_bouts, bench_engines, bench_planner
 from pipeline.bvh import BVHWarning, read_bvh
@@ -243,6 +244,8 @@ def main() -> None:
          lambda: bench_bouts(3, CURATED)),
         ("engines", "both engines on 1,000 states and 10 whole bouts",
          lambda: bench_engines(CURATED)),
+        ("crowd", "a 64-fighter x 30-s crowd and 20 bouts on 1 and 2 Dask workers",
+         lambda: bench_crowd(CURATED)),
     ]
     for name, what, fn in groups:
         if not only or name in only:
