@@ -278,6 +278,8 @@ stages:
       - planner/crowd.py
       - planner/crowd_scene.py
       - pipeline/stick_figure.py
+      - pipeline/skeleton.py
+      - pipeline/bvh.py
     params:
       - planner
       - graph.blend_frames

@@ -627,8 +627,8 @@ def crowd(
     console.print(f"crowd: {summary['fighters']} fighters in {summary['pairs']} pairs, "
                   f"{summary['hits']} hits, {summary['defenses']} defenses, pairs at least "
                   f"{summary['closest_between_pairs_m']:.2f} m apart; planned in "
-                  f"{summary['wall_s']:.1f} s ({summary['ms_per_boxer_frame']:.2f} ms per "
-                  f"boxer-frame) -> {out}/crowd.parquet, fighters/, crowd.html")
+                  f"{summary['wall_s']:.1f} s ({summary['search_ms_per_boxer_frame']:.2f} ms of "
+                  f"search per boxer-frame) -> {out}/crowd.parquet, fighters/, crowd.html")
 
 
 def main() -> None:  # pragma: no cover - entry point

@@ -160,6 +160,7 @@ def crowd_summary(run: CrowdRun, closest: float) -> dict[str, Any]:
                       "nodes": r.summary["nodes"], "worker": r.worker,
                       "seconds": round(r.seconds, 3)})
     planning = sum(r.seconds for r in run.results)
+    search = sum(r.summary["search_s"] for r in run.results)
     frames = 30.0 * spec.seconds * spec.fighters  # boxer-frames at the planner's 30 Hz
     return {
         "fighters": spec.fighters, "pairs": len(run.results), "seconds": spec.seconds,
@@ -170,8 +171,11 @@ def crowd_summary(run: CrowdRun, closest: float) -> dict[str, Any]:
         "defenses": sum(sum(p["defenses"]) for p in pairs),
         "replanned_pairs": sum(1 for r in run.results if r.attempts > 1),
         "planning_s": round(planning, 3), "wall_s": round(run.wall_s, 3),
-        "ms_per_boxer_frame": round(1000 * planning / frames, 4),
-        "search_s": round(sum(r.summary["search_s"] for r in run.results), 3),
+        # Per boxer-frame at 30 Hz (Lee and Lee 2004: 0.3 ms): the search alone, and the whole
+        # job (search, stitching the motion, placing it).
+        "search_ms_per_boxer_frame": round(1000 * search / frames, 4),
+        "job_ms_per_boxer_frame": round(1000 * planning / frames, 4),
+        "search_s": round(search, 3),
         "per_worker": workers, "per_pair": pairs,
     }
 

@@ -73,6 +73,10 @@ def test_the_project_params_load_into_typed_frozen_sections():
     (_with("interactions.contact_m", ...), r"interactions\.contact_m: missing"),
     (_with("graph.neighbours", "8"), r"graph\.neighbours: expected a whole number"),
     (_with("data.jobs", 0), r"data\.jobs: expected a whole number >= 1"),
+    (_with("data.backend", "threads"), r"data\.backend: expected one of inline, processes, dask"),
+    (_with("crowd.area_m", 0), r"crowd\.area_m: expected a number > 0"),
+    (_with("crowd.scene.arena_m", [20]), r"crowd\.scene\.arena_m: expected a list of 2"),
+    (_with("crowd.scene.fighters", 1), r"crowd\.scene\.fighters: expected a whole number >= 2"),
     (_with("synth.fps", 10_000_000), r"synth\.fps: expected a number >= 1 and <= 1000"),
     (_with("taxonomy.jab.category", "punch"), r"taxonomy\.jab\.category: expected one of attack"),
     (_with("bouts.list.long_vs_short.a", "brawler"), r"bouts\.list\.long_vs_short\.a: expected "

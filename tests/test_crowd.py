@@ -208,7 +208,8 @@ def test_frame_of_the_table_is_sorted_and_complete(data, tmp_path):
     for _, mine in t.groupby("fighter"):
         assert (mine["step"].to_numpy() == np.arange(len(mine))).all()
         assert mine["start_t"].iloc[0] == 0 and mine["end_t"].iloc[-1] == pytest.approx(3.0)
-    assert summary["ms_per_boxer_frame"] > 0 and summary["planning_s"] > 0
+    assert summary["job_ms_per_boxer_frame"] > summary["search_ms_per_boxer_frame"] > 0
+    assert summary["planning_s"] > 0
     # A second, smaller crowd in the same folder leaves no fighter of the first behind.
     with open_executor("inline"):
         small = run_crowd(spec(fighters=2, arena=(14.0, 8.0), seconds=3.0, seed=9),

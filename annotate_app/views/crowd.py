@@ -30,7 +30,7 @@ cols[3].metric("closest pairs", f"{summary['closest_between_pairs_m']:.2f} m",
                help=f"fighters of different pairs never closer (clearance "
                     f"{summary['clearance_m']:g} m)")
 cols[4].metric("planning", f"{summary['wall_s']:.1f} s",
-               help=f"{summary['ms_per_boxer_frame']:.2f} ms per boxer-frame on "
+               help=f"{summary['search_ms_per_boxer_frame']:.2f} ms of search per boxer-frame on "
                     f"{summary.get('workers', '?')} worker(s) ({summary.get('backend', '?')})")
 st.caption(f"arena {summary['arena_m'][0]:g} x {summary['arena_m'][1]:g} m · "
            f"{summary['seconds']:g} s · seed {summary['seed']} · styles "
