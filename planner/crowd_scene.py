@@ -26,7 +26,6 @@ from pipeline.executor import map_jobs
 from pipeline.io import atomic_writer, write_json, write_table
 from pipeline.repro import quantised
 from pipeline.schemas import CROWD_SCHEMA, table_from_frame
-from pipeline.stick_figure import FIGHTER_COLOURS
 from planner.crowd import CrowdError, CrowdSpec, Layout, PairJob, PairResult, lay_out, plan_pair
 
 SIDES = ("A", "B")
@@ -278,7 +277,6 @@ def crowd_html(folder: Path, show_pair: int) -> str:
                                                      div_id="crowd", auto_play=False)
     pair = go.Figure(pair_view(folder, show_pair)).to_html(
         include_plotlyjs=False, full_html=False, div_id="crowd_pair", auto_play=False)
-    colours = ", ".join(f"{s} {c}" for s, c in FIGHTER_COLOURS.items())
     return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>Ringside crowd</title>"
-            "</head><body>" + top + f"<p>Pair {show_pair} in 3-D (performers {colours})</p>"
-            + pair + "</body></html>")
+            "</head><body>" + top + f"<p>Pair {show_pair} in 3-D (performer A's captures in "
+            "red, B's in blue)</p>" + pair + "</body></html>")
