@@ -20,7 +20,7 @@ import pyarrow as pa
 
 from pipeline.bvh import BVHError, BVHWarning, Motion, read_bvh
 from pipeline.executor import map_jobs
-from pipeline.io import write_json, write_table
+from pipeline.io import remove_temporaries, write_json, write_table
 from pipeline.repro import quantised
 from pipeline.schemas import FRAMES_SCHEMA
 from pipeline.skeleton import (
@@ -259,5 +259,6 @@ def ingest(raw: Path, out: Path, *, skeletons: Mapping[str, Mapping[str, str]] |
     for stale in frames_dir.glob("*.parquet"):
         if stale.stem not in keep:
             stale.unlink()
+    remove_temporaries(frames_dir)
     write_json(report.as_dict(), Path(out) / "ingest_report.json")
     return report

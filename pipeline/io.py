@@ -39,6 +39,14 @@ def atomic_writer(path: Path, mode: str = "w") -> Iterator[IO[Any]]:
         raise
 
 
+def remove_temporaries(folder: Path) -> None:
+    """The temporary files of :func:`atomic_writer` left in ``folder`` by a process killed
+    mid-write (a Dask worker that died): never outputs, and DVC would hash them with the
+    folder. Call it after every job writing there has ended."""
+    for tmp in Path(folder).glob(".*.tmp"):
+        tmp.unlink(missing_ok=True)
+
+
 def write_table(table: pa.Table, path: Path) -> None:
     """Write a Parquet table atomically, deterministically (no timestamps, fixed row groups)."""
     with atomic_writer(Path(path), "wb") as fh:

@@ -29,7 +29,7 @@ from pipeline.errors import RingsideError
 from pipeline.executor import map_jobs
 from pipeline.features import take_features
 from pipeline.interactions import delay_histogram, offense_defense, take_responses
-from pipeline.io import write_json, write_table
+from pipeline.io import remove_temporaries, write_json, write_table
 from pipeline.labels import first_per_label, load_labels
 from pipeline.metrics import evaluate, interaction_quality, load_truth, load_truth_responses
 from pipeline.repro import quantised
@@ -72,6 +72,7 @@ def run_features(interim: Path, progress: Progress = None, jobs: int = 1) -> lis
     for stale in out_dir.glob("*.parquet"):
         if stale.stem not in done:
             stale.unlink()
+    remove_temporaries(out_dir)
     return done
 
 

@@ -23,7 +23,7 @@ import pandas as pd
 
 from pipeline.bvh import write_bvh
 from pipeline.executor import map_jobs
-from pipeline.io import atomic_writer, write_json, write_table
+from pipeline.io import atomic_writer, remove_temporaries, write_json, write_table
 from pipeline.repro import quantised
 from pipeline.schemas import CROWD_SCHEMA, table_from_frame
 from planner.crowd import CrowdError, CrowdSpec, Layout, PairJob, PairResult, lay_out, plan_pair
@@ -112,6 +112,8 @@ def write_crowd(run: CrowdRun, out: Path, show_pair: int, *, clearance_m: float,
     for stale in fighters_dir.glob("*.bvh"):
         if stale.name not in ids:
             stale.unlink()
+    remove_temporaries(fighters_dir)  # of an earlier run that was killed
+    remove_temporaries(out)
     summary = crowd_summary(run, closest)
     summary.update(extra or {})
     write_json(summary, out / "summary.json")  # first: the page reads its layout

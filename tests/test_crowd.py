@@ -210,7 +210,9 @@ def test_frame_of_the_table_is_sorted_and_complete(data, tmp_path):
         assert mine["start_t"].iloc[0] == 0 and mine["end_t"].iloc[-1] == pytest.approx(3.0)
     assert summary["job_ms_per_boxer_frame"] > summary["search_ms_per_boxer_frame"] > 0
     assert summary["planning_s"] > 0
-    # A second, smaller crowd in the same folder leaves no fighter of the first behind.
+    # A second, smaller crowd in the same folder leaves no fighter of the first behind, nor
+    # the temporary file of a run killed mid-write.
+    (tmp_path / "c" / "fighters" / ".f003.bvh.x1y2.tmp").write_text("half")
     with open_executor("inline"):
         small = run_crowd(spec(fighters=2, arena=(14.0, 8.0), seconds=3.0, seed=9),
                           data / "curated", data / "raw", PARAMS)
