@@ -36,6 +36,8 @@ from planner.bout import run_bout
 from planner.library import ActionLibrary, load_library
 from planner.styles import load_rules, style
 
+MAX_FIGHTERS = 10_000  # pairing compares every two fighters: N^2 distances in memory
+
 
 class CrowdError(RingsideError):
     """A crowd that cannot be laid out or planned; the message names the option."""
@@ -115,8 +117,9 @@ def area_centres(arena: tuple[float, float], area_m: float, clearance_m: float) 
 def check_spec(spec: CrowdSpec) -> np.ndarray:
     """The area centres, or a one-line error for a crowd that cannot be laid out."""
     n = spec.fighters
-    if n < 2:
-        raise CrowdError(f"--fighters: expected at least 2 fighters (one pair), found {n}")
+    if not 2 <= n <= MAX_FIGHTERS:
+        raise CrowdError(f"--fighters: expected 2 (one pair) to {MAX_FIGHTERS} fighters, "
+                         f"found {n}")
     if n % 2:
         raise CrowdError(f"--fighters: {n} is odd, and every fighter fights one opponent, so "
                          f"one fighter would stand without one; use {n - 1} or {n + 1}")

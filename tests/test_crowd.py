@@ -193,7 +193,7 @@ def test_a_worker_killed_mid_run_gives_the_same_bytes(data, tmp_path):
 
 
 def test_crowd_errors_from_the_library(data):
-    with pytest.raises(CrowdError, match="at least 2 fighters"):
+    with pytest.raises(CrowdError, match="expected 2 \\(one pair\\) to 10000 fighters, found 0"):
         lay_out(spec(fighters=0))
     with pytest.raises(CrowdError, match="expected style names with weights"):
         parse_mix(" , ", STYLES)
