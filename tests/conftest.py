@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 import pytest
@@ -22,6 +23,15 @@ def app_served_locally():
     config.set_option("server.address", "127.0.0.1")
     yield
     config.set_option("server.address", "127.0.0.1")
+
+
+@pytest.fixture(autouse=True)
+def main_module_kept():
+    """AppTest runs the app script as ``__main__`` and leaves it there; a process spawned
+    later (a Dask worker) would then run the app script as its own main: put ours back."""
+    main = sys.modules["__main__"]
+    yield
+    sys.modules["__main__"] = main
 
 
 @pytest.fixture(scope="session")
