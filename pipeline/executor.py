@@ -225,9 +225,14 @@ def _local_cluster(workers: int) -> Iterator[DaskExecutor]:
     # The dashboard on a free port (other runs on this machine may hold 8787); no memory
     # limit: bouts are small, and a pausing worker would look like a hang.
     logging.getLogger("distributed").setLevel(logging.ERROR)
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                      dashboard_address="127.0.0.1:0", host="127.0.0.1", memory_limit=0,
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+    try:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address="127.0.0.1:0", host="127.0.0.1",
+                               memory_limit=0, silence_logs=logging.ERROR)
+    except (RuntimeError, OSError, TimeoutError) as exc:
+        raise ExecutorError(f"data.backend dask: a LocalCluster of {workers} workers did not "
+                            f"start ({exc}); try data.backend: processes") from None
+    with cluster, Client(cluster) as client:
         yield DaskExecutor(client, dashboard=_dashboard(client))
 
 
