@@ -21,6 +21,7 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.app import bench_app
+from bench.crowd import bench_crowd
 from bench.feet import bench_feet
 from bench.fixtures import SHARED_REAL, irregular_boxing_file, long_boxing_file
 from bench.planner import bench_bouts, bench_engines, bench_planner
@@ -274,6 +275,8 @@ def main() -> None:
          bench_quality),
         ("effort", "simulated annotator: least confident first against random",
          bench_effort),
+        ("crowd", "a 64-fighter x 30-s crowd and 20 bouts on 1 and 2 Dask workers",
+         lambda: bench_crowd(CURATED)),
     ]
     for name, what, fn in groups:
         if not only or name in only:

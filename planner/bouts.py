@@ -16,8 +16,8 @@ from typing import Any
 
 import pandas as pd
 
+from pipeline.executor import map_jobs
 from pipeline.io import atomic_writer, write_json, write_table
-from pipeline.parallel import map_takes
 from pipeline.schemas import BOUT_SCHEMA, table_from_frame
 from planner.bout import Bout, run_bout
 from planner.export import export_bvh, feet_report, pool_feet
@@ -268,7 +268,7 @@ def run_experiments(curated: Path, params: Mapping[str, Any], jobs: int = 1,
 
     ex = params["experiments"]
     jobs_list, names, of = experiment_jobs(curated, params, engine, raw)
-    results = map_takes(_one, jobs_list, jobs=jobs, names=names, progress=progress)
+    results = map_jobs(_one, jobs_list, jobs=jobs, names=names, progress=progress)
     per: dict[str, Any] = {}
     for job, group, r in zip(jobs_list, of, results, strict=True):
         per.setdefault(group, {"styles": list(job[3]), "bouts": []})["bouts"].append(r)
