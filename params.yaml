@@ -300,7 +300,7 @@ export:
 # Crowd scenes (`ringside crowd`): pairs fighting side by side, each in its own area.
 crowd:
   clearance_m: 1.5         # fighters of different pairs never closer than this (pelvis to pelvis)
-  area_m: 6.0              # the disc each pair fights in (diameter); a bout leaving it is replanned
+  area_m: 7.0              # the disc each pair fights in (diameter); a bout leaving it is replanned
   attempts: 8              # bouts planned per pair (seeds drawn in turn) before the crowd fails
   scene:                   # the `crowd` DVC stage's scene
     fighters: 16
