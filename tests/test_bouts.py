@@ -87,8 +87,12 @@ def test_counters_follow_the_fighters_own_defenses_and_add_up(data):
     cfg = PARAMS["planner"]
     window = cfg["counter_s"]
     total = 0
-    for seed in (1, 2):
-        bout = play(BoutSpec("c", "short", "short", 20.0, seed), data / "curated", cfg)
+    # Counters are rare on these small tables: every bout is checked, and the seeds go on
+    # (at most 8) until some counter has been seen, so the checks below are not vacuous.
+    for seed in range(1, 9):
+        if seed > 2 and total:
+            break
+        bout = play(BoutSpec("c", "long", "short", 20.0, seed), data / "curated", cfg)
         t, s = bout.table(), bout.summary
         attacks = t[t["category"] == "attack"]
         assert attacks["counter"].notna().all() and t.loc[t["category"] != "attack",
@@ -258,9 +262,13 @@ def test_bouts_view_plays_a_bout_with_its_timeline_and_summary(data, bout_dir, m
     assert any(t["type"] == "mesh3d" for t in anim["data"])  # the floor
     scene = anim["layout"]["scene"]
     assert scene["aspectmode"] == "manual" and scene["zaxis"]["range"][0] == 0.0  # fixed axes
-    # Side-on: the camera looks across the line between the fighters, not along it.
+    # Side-on: the camera looks across the mean line between the fighters (read from their
+    # BVH files), not along it; they circle, so the first frame's line can differ.
+    from planner.animation import bout_positions
+
     eye = np.array([scene["camera"]["eye"]["x"], scene["camera"]["eye"]["y"]])
-    a, b = (np.array([t["x"][0], t["y"][0]]) for t in fighters if t["mode"] == "markers")
+    roots = bout_positions(bout_dir)
+    a, b = (roots[f][1][:, 0][:, [0, 2]].mean(axis=0) for f in "AB")
     gap = (b - a) / np.linalg.norm(b - a)
     assert abs(float(eye @ gap)) / np.linalg.norm(eye) < 0.5
     timeline = json.loads(charts[1].proto.spec)
