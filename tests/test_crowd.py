@@ -29,6 +29,7 @@ from planner.crowd_scene import run_crowd, write_crowd
 
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
+AREA_M = float(PARAMS["crowd"]["area_m"])  # what the command uses
 STYLES = list(PARAMS["planner"]["styles"])
 runner = CliRunner()
 DETERMINISTIC = ("crowd.parquet", "crowd.html")
@@ -42,7 +43,7 @@ def data(tmp_path_factory):
 
 def spec(**kw) -> CrowdSpec:
     base = dict(fighters=8, arena=(16.0, 16.0), mix={"long": 1.0, "short": 1.0}, seconds=4.0,
-                seed=3, clearance_m=1.5, area_m=6.0, attempts=8)
+                seed=3, clearance_m=1.5, area_m=AREA_M, attempts=8)
     return CrowdSpec(**{**base, **kw})
 
 
@@ -88,7 +89,7 @@ def test_style_mix(text, expected):
 
 @pytest.mark.parametrize("args, message", [
     (["--fighters", "8", "--arena", "8", "8"],
-     "--arena 8 8: holds 1 pair area(s) of 6 m at a clearance of 1.5 m (crowd.area_m, "
+     f"--arena 8 8: holds 1 pair area(s) of {AREA_M:g} m at a clearance of 1.5 m (crowd.area_m, "
      "crowd.clearance_m), 8 fighters need 4; make it at least"),
     (["--fighters", "7"], "--fighters: 7 is odd, and every fighter fights one opponent, so one "
                           "fighter would stand without one; use 6 or 8"),
@@ -114,13 +115,13 @@ def test_bad_input_is_one_line_before_planning(data, tmp_path, args, message):
 
 def test_crowd_files_on_a_two_worker_cluster_match_inline(data, tmp_path):
     two, one = tmp_path / "two", tmp_path / "one"
-    result = crowd_cli(data, two, "--fighters", "4", "--arena", "14", "8", "--seconds", "3",
+    result = crowd_cli(data, two, "--fighters", "4", "--arena", "16", "8", "--seconds", "3",
                        "--styles", "long,infighter", "--seed", "2", "--show", "1")
     assert result.exit_code == 0, result.output
     said = " ".join(result.output.split())
     assert "LocalCluster of 2 worker processes, dashboard http://127.0.0.1:" in said
     with open_executor("inline"):
-        run = run_crowd(spec(fighters=4, arena=(14.0, 8.0), seconds=3.0, seed=2,
+        run = run_crowd(spec(fighters=4, arena=(16.0, 8.0), seconds=3.0, seed=2,
                              mix={"long": 1.0, "infighter": 1.0}), data / "curated",
                         data / "raw", PARAMS)
     write_crowd(run, one, 1, clearance_m=1.5)
@@ -201,7 +202,7 @@ def test_crowd_errors_from_the_library(data):
 
 def test_frame_of_the_table_is_sorted_and_complete(data, tmp_path):
     with open_executor("inline"):
-        run = run_crowd(spec(fighters=4, arena=(14.0, 8.0), seconds=3.0, seed=9),
+        run = run_crowd(spec(fighters=4, arena=(16.0, 8.0), seconds=3.0, seed=9),
                         data / "curated", data / "raw", PARAMS)
     summary = write_crowd(run, tmp_path / "c", 0, clearance_m=1.5)
     t = pd.read_parquet(tmp_path / "c" / "crowd.parquet")
@@ -214,7 +215,7 @@ def test_frame_of_the_table_is_sorted_and_complete(data, tmp_path):
     # the temporary file of a run killed mid-write.
     (tmp_path / "c" / "fighters" / ".f003.bvh.x1y2.tmp").write_text("half")
     with open_executor("inline"):
-        small = run_crowd(spec(fighters=2, arena=(14.0, 8.0), seconds=3.0, seed=9),
+        small = run_crowd(spec(fighters=2, arena=(16.0, 8.0), seconds=3.0, seed=9),
                           data / "curated", data / "raw", PARAMS)
     write_crowd(small, tmp_path / "c", 0, clearance_m=1.5)
     assert sorted(p.name for p in (tmp_path / "c" / "fighters").iterdir()) == ["f000.bvh",
@@ -242,7 +243,7 @@ def test_the_app_shows_the_crowd(data, tmp_path, monkeypatch):
 
     assert "No crowd yet" in crowd_page().info[0].value
     with open_executor("inline"):
-        run = run_crowd(spec(fighters=4, arena=(14.0, 8.0), seconds=3.0, seed=2),
+        run = run_crowd(spec(fighters=4, arena=(16.0, 8.0), seconds=3.0, seed=2),
                         data / "curated", data / "raw", PARAMS)
     summary = write_crowd(run, root / "crowd", 0, clearance_m=1.5)
     at = crowd_page()
