@@ -94,15 +94,22 @@ class ProcessExecutor:
         out: list[Any] = [None] * len(items)
         with ProcessPoolExecutor(max_workers=self.workers) as pool:
             futures = {pool.submit(fn, item): k for k, item in enumerate(items)}
-            for fut in as_completed(futures):
-                k = futures[fut]
-                try:
-                    out[k] = fut.result()
-                except catch as exc:
-                    out[k] = exc
-                if progress:
-                    progress(names[k])
+            _collect(as_completed(futures), lambda f: futures[f], out, names, catch, progress)
         return out
+
+
+def _collect(done: Any, slot: Callable[[Any], int], out: list[Any], names: Sequence[str],
+             catch: tuple[type[BaseException], ...],
+             progress: Callable[[str], None] | None) -> None:
+    """Each finished future's result (or caught error) into its job's slot, in finishing order."""
+    for fut in done:
+        k = slot(fut)
+        try:
+            out[k] = fut.result()
+        except catch as exc:
+            out[k] = exc
+        if progress:
+            progress(names[k])
 
 
 @dataclass
@@ -130,14 +137,7 @@ class DaskExecutor:
                                   key=[f"{n}-{os.urandom(6).hex()}" for n in names])
         index = {f.key: k for k, f in enumerate(futures)}
         out: list[Any] = [None] * len(items)
-        for fut in dask_completed(futures):
-            k = index[fut.key]
-            try:
-                out[k] = fut.result()
-            except catch as exc:
-                out[k] = exc
-            if progress:
-                progress(names[k])
+        _collect(dask_completed(futures), lambda f: index[f.key], out, names, catch, progress)
         return out
 
 
