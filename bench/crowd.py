@@ -8,6 +8,7 @@ each figure is the median of its runs.
 
 from __future__ import annotations
 
+import math
 import statistics
 import tempfile
 import time
@@ -27,7 +28,8 @@ FRAME_HZ = 30.0
 
 def _spec(params: dict[str, Any], fighters: int, seconds: float, seed: int) -> CrowdSpec:
     c = params["crowd"]
-    side = 8.0 * (fighters / 2) ** 0.5 + 4  # room for the pairs' areas at any count
+    per_axis = math.ceil((fighters / 2) ** 0.5)  # a square grid of the pairs' areas
+    side = c["area_m"] + (c["area_m"] + c["clearance_m"]) * (per_axis - 1) + 1.0
     return CrowdSpec(fighters=fighters, arena=(side, side), mix={s: 1.0 for s in
                      params["planner"]["styles"]}, seconds=seconds, seed=seed,
                      clearance_m=c["clearance_m"], area_m=c["area_m"], attempts=c["attempts"])

@@ -282,7 +282,8 @@ def main() -> None:
         if not only or name in only:
             with console.status(what):
                 results[name] = fn()
-    RESULTS.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
+            # After every group: a later group that fails keeps the figures already measured.
+            RESULTS.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
     table = Table(title="Ringside bench (medians)")
     table.add_column("figure")
     table.add_column("value", justify="right")
