@@ -166,7 +166,7 @@ stages:
       - graph.neighbours
       - graph.velocity_weight
       - graph.min_gap_frames
-      - graph.blend_frames
+      - graph.blend_s
     outs:
       - data/curated/action_graph.parquet
     metrics:
@@ -242,7 +242,7 @@ stages:
         - pipeline/stick_figure.py
       params:
         - planner
-        - graph.blend_frames
+        - graph.blend_s
         - export
       outs:
         - data/bouts/${key}/bout.parquet
@@ -274,7 +274,7 @@ stages:
     params:
       - planner
       - experiments
-      - graph.blend_frames
+      - graph.blend_s
       - export
     outs:
       - data/bouts/experiments.html
@@ -311,7 +311,7 @@ stages:
       - pipeline/bvh.py
     params:
       - planner
-      - graph.blend_frames
+      - graph.blend_s
       - export
       - crowd
     outs:

@@ -67,7 +67,7 @@ graph:
   neighbours: 8            # nearest neighbours searched per frame
   velocity_weight: 0.3     # velocities' weight against positions in the windowed pose
   min_gap_frames: 15       # a frame does not match its own neighbours in time
-  blend_frames: 6          # frames blended across a transition when clips are stitched (#8)
+  blend_s: 0.1             # seconds blended across a junction when clips are stitched (#8, #19)
 
 metrics:
   boundary_margin_s: 0.1

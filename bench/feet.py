@@ -71,7 +71,7 @@ def measure_bout(bout: Any, data: Path, params: Mapping[str, Any], runs: int) ->
     from planner.export import stitch_bout
 
     feet = dict(params["export"]["feet"])
-    blend = int(params["graph"]["blend_frames"])
+    blend = float(params["graph"]["blend_s"])
     raw, curated = data / "raw", data / "curated"
     out: dict[str, Any] = {}
     times = {True: [], False: []}
@@ -87,7 +87,8 @@ def measure_bout(bout: Any, data: Path, params: Mapping[str, Any], runs: int) ->
         first = next(iter(held.sources.values()))
         src_max = max(float(_speeds_m(s.motion, s.scale).max()) for s in held.sources.values())
         starts = np.flatnonzero(np.diff(held.stitched.clip) != 0) + 1
-        near = np.unique(np.clip(starts[:, None] + np.arange(-blend, blend + 1), 0,
+        k = int(round(blend / held.motion.frame_time))  # the blend's frames at this rate
+        near = np.unique(np.clip(starts[:, None] + np.arange(-k, k + 1), 0,
                                  held.motion.n_frames - 2))
         speed = _speeds_m(held.motion, first.scale)[near]
         out[fighter] = {

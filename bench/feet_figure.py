@@ -35,7 +35,7 @@ def feet_figure(seconds: float = 8.0, start: float = 4.0):  # -> plotly Figure
     bout = play(spec, data / "curated", params["planner"])
     feet = params["export"]["feet"]
     made = {lock: stitch_bout(bout, data / "raw", data / "curated",
-                              int(params["graph"]["blend_frames"]),
+                              float(params["graph"]["blend_s"]),
                               feet={**feet, "lock": lock})["A"] for lock in (False, True)}
     dt = made[True].motion.frame_time
     frames = np.arange(int(start / dt), int((start + seconds) / dt))

@@ -218,7 +218,7 @@ def bench_bouts(runs: int, curated: Path) -> dict[str, Any]:
     for _ in range(runs):
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            write_bout(ref_bout, Path(tmp), curated.parents[0] / "raw", curated, 6)
+            write_bout(ref_bout, Path(tmp), curated.parents[0] / "raw", curated, 0.1)
             writes.append(time.perf_counter() - t0)
     out["bout_files_s"] = round(statistics.median(writes), 3)  # parquet, BVH, summary
     matchup = {**params, "experiments": {**params["experiments"], "bouts": 20,
@@ -264,7 +264,7 @@ def bench_engines(curated: Path, n_states: int = 1000, seeds: int = 10) -> dict[
         worst = max(worst, abs(got.value - ref.value))
         moves_differ += got.label != ref.move.label
     same_files = 0
-    blend = int((params.get("graph") or {}).get("blend_frames", 6))
+    blend = float((params.get("graph") or {}).get("blend_s", 0.1))
     for seed in range(seeds):
         files = []
         for engine in ("reference", "compiled"):

@@ -479,7 +479,7 @@ def bout(
         result = play(BoutSpec(out.name, a, b, seconds, seed), tables, cfg, search, engine,
                       lambda t: bar.reach(int(t)))
     with console.status("stitching the motion"):
-        summary = write_bout(result, out, raw, tables, config.graph.blend_frames, html,
+        summary = write_bout(result, out, raw, tables, config.graph.blend_s, html,
                              skeletons=config.skeletons, feet=config.export.feet)
     console.print(f"bout {a} vs {b}: hits A {summary['hits']['A']} B {summary['hits']['B']}, "
                   f"defenses A {summary['defenses']['A']} B {summary['defenses']['B']}, "

@@ -150,7 +150,7 @@ class GraphConfig:
     neighbours: int = bounds(ge=1)
     velocity_weight: float = bounds(ge=0)
     min_gap_frames: int = bounds(ge=0)
-    blend_frames: int = bounds(ge=0)
+    blend_s: float = bounds(ge=0)
 
 
 @dataclass(frozen=True)

@@ -34,14 +34,14 @@ class BoutSpec:
     seed: int
 
 
-def write_bout(bout: Bout, out: Path, raw: Path, curated: Path, blend_frames: int,
+def write_bout(bout: Bout, out: Path, raw: Path, curated: Path, blend_s: float,
                html: bool = False, *, skeletons: Mapping[str, Mapping[str, str]] | None = None,
                feet: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """All of a bout's files in ``out``; returns its summary (``skeletons``: the joint maps
     of params.yaml, for source takes that name one; ``feet``: export.feet, foot locking)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    clips = export_bvh(bout, raw, curated, out, blend_frames, skeletons=skeletons, feet=feet)
+    clips = export_bvh(bout, raw, curated, out, blend_s, skeletons=skeletons, feet=feet)
     table = bout.table()
     src = {f: iter(clips[f]) for f in clips}
     rows = [next(src[f]) for f in table["fighter"]]
@@ -160,7 +160,7 @@ def run_bouts(curated: Path, raw: Path, out: Path, params: Mapping[str, Any],
               progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Every bout of params.yaml into ``out/<bout_id>/``; a stale bout folder is removed."""
     cfg = params["planner"]
-    blend = int(params["graph"]["blend_frames"])
+    blend = float(params["graph"]["blend_s"])
     html = bool(params["bouts"]["html"])
     report = {}
     reason = unplayable(curated)
@@ -242,7 +242,7 @@ def experiment_jobs(curated: Path, params: Mapping[str, Any], engine: str = "com
         groups.update({f"horizon_{name}": (name, str(ex["horizon_against"])) for name in curve})
     for a, b in groups.values():
         style(cfg, a), style(cfg, b)  # unknown styles fail before any bout is played
-    feet = (str(raw), int(params["graph"]["blend_frames"]),
+    feet = (str(raw), float(params["graph"]["blend_s"]),
             dict(params["export"]["feet"])) if raw is not None else None
     jobs_list, names, of = [], [], []
     for name, (a, b) in groups.items():

@@ -210,7 +210,7 @@ class PairJob:
     curated: str
     raw: str
     planner: dict[str, Any]
-    blend_frames: int
+    blend_s: float
     skeletons: dict[str, dict[str, str]] | None
     feet: dict[str, Any] | None = None  # export.feet: planted feet held, as in `ringside bout`
 
@@ -254,7 +254,7 @@ def plan_pair(job: PairJob) -> PairResult:
             continue
         with tempfile.TemporaryDirectory(prefix="ringside-crowd-") as tmp:
             clips = export_bvh(bout, Path(job.raw), Path(job.curated), Path(tmp),
-                               job.blend_frames, skeletons=job.skeletons, feet=job.feet)
+                               job.blend_s, skeletons=job.skeletons, feet=job.feet)
             motions = {f: read_bvh(Path(tmp) / f"{f}.bvh") for f in ("A", "B")}
         reach, mid = _reach(np.concatenate([_root_ground(motions[f]) for f in ("A", "B")]))
         closest = min(closest, reach)

@@ -48,7 +48,7 @@ def run_crowd(spec: CrowdSpec, curated: Path, raw: Path, params: Mapping[str, An
     layout = lay_out(spec)
     jobs = [PairJob(p, spec.seconds, spec.area_m, str(Path(curated).resolve()),
                     str(Path(raw).resolve()), dict(params["planner"]),
-                    int(params["graph"]["blend_frames"]), params.get("skeletons"),
+                    float(params["graph"]["blend_s"]), params.get("skeletons"),
                     (params.get("export") or {}).get("feet"))
             for p in layout.pairs]
     t0 = time.perf_counter()

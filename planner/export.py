@@ -8,7 +8,7 @@ ground trajectory and heading are turned and moved so it starts where the planne
 fighter, and a linear correction spread over the clip makes it end where the next step starts
 (so consecutive clips meet, and the re-facing turn is spread over the previous action). At
 every junction the joints' rotations and the root height are offset-blended over
-``blend_frames`` (the jump is added back and faded out), so nothing pops. Each source take's
+``blend_s`` (the jump is added back and faded out), so nothing pops. Each source take's
 foot contacts (``pipeline.contacts``) are carried to the bout's frames through all of that,
 and feet in contact are held on the floor (``planner.footlock``) when ``export.feet.lock``.
 
@@ -179,7 +179,7 @@ class Stitched:
 
 
 def stitch(steps: list[Step], clips: list[tuple[str, int, float, float]],
-           sources: Mapping[str, SourceMotion], seconds: float, blend_frames: int) -> Stitched:
+           sources: Mapping[str, SourceMotion], seconds: float, blend_s: float) -> Stitched:
     """One fighter's bout motion from its steps and their source clips."""
     first = sources[clips[0][0]]
     layout = list(first.motion.channels)
@@ -189,6 +189,9 @@ def stitch(steps: list[Step], clips: list[tuple[str, int, float, float]],
                               f"{first.motion.source}'s; clips of one fighter must share a rig")
     dt = first.motion.frame_time
     n_out = int(round(seconds / dt))
+    # The blend lasts a time, not a frame count: 6 frames at 120 fps were too short a fade
+    # (a junction's joints moved faster than anything in the sources).
+    n_blend = int(round(blend_s / dt))
     t_out = np.arange(n_out) * dt
     n_ch = first.motion.frames.shape[1]
     out = np.empty((n_out, n_ch))
@@ -207,8 +210,8 @@ def stitch(steps: list[Step], clips: list[tuple[str, int, float, float]],
         block = _sample(src.motion, t_src)
         nxt = steps[i + 1] if i + 1 < len(steps) else None
         block = _place(block, src, t_src, s, nxt, sel, t_out)
-        if prev_last is not None and blend_frames > 0:
-            _blend(block, prev_last, rot_cols, src.root_pos_cols[1], blend_frames)
+        if prev_last is not None and n_blend > 0:
+            _blend(block, prev_last, rot_cols, src.root_pos_cols[1], n_blend)
         out[sel] = block
         which[sel], shown[sel] = i, t_src
         if src.contacts is not None:  # the frame shown, whatever the warp, turn and correction
@@ -282,7 +285,7 @@ def _blend(block: np.ndarray, prev_last: np.ndarray, rot_cols: np.ndarray, heigh
     block[:k, cols] += fade[:, None] * jump
 
 
-def export_bvh(bout: Bout, raw: Path, curated: Path, out_dir: Path, blend_frames: int, *,
+def export_bvh(bout: Bout, raw: Path, curated: Path, out_dir: Path, blend_s: float, *,
                skeletons: Mapping[str, Mapping[str, str]] | None = None,
                feet: FeetConfig | Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Write ``out_dir/A.bvh`` and ``B.bvh``; returns the source clip of every step.
@@ -290,7 +293,7 @@ def export_bvh(bout: Bout, raw: Path, curated: Path, out_dir: Path, blend_frames
     ``feet`` (params.yaml ``export.feet``): contacts, foot locking and the skate figures,
     which go into ``bout.feet`` and its summary; None stitches without them."""
     report: dict[str, Any] = {}
-    for fighter, made in stitch_bout(bout, raw, curated, blend_frames, skeletons=skeletons,
+    for fighter, made in stitch_bout(bout, raw, curated, blend_s, skeletons=skeletons,
                                      feet=feet).items():
         write_bvh(made.motion, Path(out_dir) / f"{fighter}.bvh")
         report[fighter] = made.clips
@@ -312,7 +315,7 @@ class FighterMotion:
     sources: Mapping[str, SourceMotion]
 
 
-def stitch_bout(bout: Bout, raw: Path, curated: Path, blend_frames: int, *,
+def stitch_bout(bout: Bout, raw: Path, curated: Path, blend_s: float, *,
                 skeletons: Mapping[str, Mapping[str, str]] | None = None,
                 feet: FeetConfig | Mapping[str, Any] | None = None) -> dict[str, FighterMotion]:
     """Per fighter: the bout's motion, the source clip of every step and (with ``feet``) the
@@ -330,7 +333,7 @@ def stitch_bout(bout: Bout, raw: Path, curated: Path, blend_frames: int, *,
         if cfg is not None:
             for src in sources.values():
                 src.contacts = detect_contacts(src.feet_m, src.motion.frame_time, cfg)
-        stitched = stitch(steps, clips, sources, bout.seconds, blend_frames)
+        stitched = stitch(steps, clips, sources, bout.seconds, blend_s)
         motion = stitched.motion
         first = sources[clips[0][0]]
         if cfg is not None:
@@ -368,11 +371,11 @@ def feet_figures(motion: Motion, stitched: Stitched, sources: Mapping[str, Sourc
             "locked": bool(cfg.lock)}
 
 
-def feet_report(bout: Bout, raw: Path, curated: Path, blend_frames: int,
+def feet_report(bout: Bout, raw: Path, curated: Path, blend_s: float,
                 feet: FeetConfig | Mapping[str, Any]) -> dict[str, Any]:
     """Per fighter, the skate figures of the bout's stitched motion and of its source takes
     (no files written: what the experiments report)."""
-    return {f: made.feet for f, made in stitch_bout(bout, raw, curated, blend_frames,
+    return {f: made.feet for f, made in stitch_bout(bout, raw, curated, blend_s,
                                                     feet=feet).items()}
 
 

@@ -62,7 +62,7 @@ def data(tmp_path_factory):
     from planner.bouts import BoutSpec, play, write_bout
 
     bout = play(BoutSpec("demo", "long", "short", 6.0, 1), d / "curated", PARAMS["planner"])
-    write_bout(bout, d / "bouts" / "demo", d / "raw", d / "curated", 6)
+    write_bout(bout, d / "bouts" / "demo", d / "raw", d / "curated", 0.1)
     return d
 
 

@@ -179,7 +179,7 @@ def test_planted_feet_stay_nearly_planted(data):
     steps = sorted((s for s in bout.steps if s.fighter == "A"), key=lambda s: s.start_t)
     clips = pick_clips(steps, actions, graph, "A")
     sources = {take: load_source(data / "raw", take, "A") for take in {c[0] for c in clips}}
-    out = stitch(steps, clips, sources, bout.seconds, 6)
+    out = stitch(steps, clips, sources, bout.seconds, 0.1)
     p = out.motion.positions() / 100.0
     toe = [out.motion.joint_index(n) for n in ("LeftToe", "RightToe")]
     fps = out.motion.fps
@@ -197,6 +197,27 @@ def test_planted_feet_stay_nearly_planted(data):
     # Where the capture had a foot planted it moves well under walking pace (~1.4 m/s).
     assert np.median(planted_speed) < 0.25 and np.quantile(planted_speed, 0.75) < 0.5
     assert np.median(planted_speed) < np.median(np.concatenate(all_out))
+
+
+def test_junction_blends_last_a_time_not_a_frame_count(data):
+    bout = play(BoutSpec("blend", "long", "short", 6.0, 2), data / "curated", PARAMS["planner"])
+    actions = pd.read_parquet(data / "curated" / "actions.parquet")
+    graph = pd.read_parquet(data / "curated" / "action_graph.parquet")
+    steps = sorted((s for s in bout.steps if s.fighter == "A"), key=lambda s: s.start_t)
+    clips = pick_clips(steps, actions, graph, "A")
+    sources = {take: load_source(data / "raw", take, "A") for take in {c[0] for c in clips}}
+    hard = stitch(steps, clips, sources, bout.seconds, 0.0).motion.frames
+    soft = stitch(steps, clips, sources, bout.seconds, 0.1)
+    fps = soft.motion.fps
+    n = round(0.1 * fps)  # 6 frames at 60 fps, 12 at 120 (issue #19: 6 were too short there)
+    starts = np.flatnonzero(np.diff(soft.clip) != 0) + 1
+    starts = starts[(starts > 0) & (starts + n < len(hard))]
+    assert len(starts) >= 3
+    moved = np.abs(soft.motion.frames - hard).max(axis=1) > 1e-9
+    for k in starts:
+        if np.diff(soft.clip[k:k + n + 1]).any():
+            continue  # a step shorter than the blend
+        assert moved[k] and not moved[k + n], (k, np.flatnonzero(moved[k:k + 2 * n]))
 
 
 def test_bad_input_is_a_clear_error(data, tmp_path):

@@ -238,8 +238,8 @@ def test_bouts_hold_their_feet_and_report_skating(data):
     from planner.export import stitch_bout
 
     bout = play(BoutSpec("feet", "long", "short", 10.0, 3), data / "curated", PARAMS["planner"])
-    free = stitch_bout(bout, data / "raw", data / "curated", 6, feet={**FEET, "lock": False})
-    held = stitch_bout(bout, data / "raw", data / "curated", 6, feet=FEET)
+    free = stitch_bout(bout, data / "raw", data / "curated", 0.1, feet={**FEET, "lock": False})
+    held = stitch_bout(bout, data / "raw", data / "curated", 0.1, feet=FEET)
     for f in "AB":
         loose, firm = free[f].feet, held[f].feet
         assert loose["source"] == firm["source"] and firm["locked"]
