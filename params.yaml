@@ -237,10 +237,12 @@ planner:
   # deepening under the node budget (a time limit always deepens); off (the default), one
   # search to the horizon: over whole bouts it visits 65-67% of minimax's nodes with the
   # styles' beams against 126-209% when deepening (README "The planner, measured"). table_entries
-  # bounds the compiled engine's transposition table (48 bytes an entry). 100,000 nodes: a
-  # long decision at [12, 8, 4, 2] took up to 13,600 on the default tables but ran out of
-  # 20,000 on small ones (an incomplete search falls back to the first legal move).
-  budget: {nodes: 100000, seconds: 0, deepen: false, table_entries: 262144}
+  # bounds the compiled engine's transposition tables (two of them, 56 bytes an entry). hints:
+  # each decision tries first the moves the previous decision found best (the trees overlap;
+  # the same bouts with fewer nodes). 100,000 nodes: a long decision at [12, 8, 4, 2] took up
+  # to 13,600 on the default tables but ran out of 20,000 on small ones (an incomplete search
+  # falls back to the first legal move).
+  budget: {nodes: 100000, seconds: 0, deepen: false, table_entries: 262144, hints: true}
   # A style: horizon (s), preferred range (m, pelvis to pelvis), the objective's weights, and
   # beam: the moves kept at each decision ahead after pruning (best immediate effect first;
   # the last width holds after). No line ends in a width-1 (greedy) rollout: every tail is 2

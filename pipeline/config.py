@@ -231,6 +231,7 @@ class Budget:
     # Main's planner (issue #16) adds these two; optional until both branches are merged.
     deepen: bool | None = None
     table_entries: int | None = bounds(ge=1, optional=True)
+    hints: bool | None = None
 
 
 @dataclass(frozen=True)

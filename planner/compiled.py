@@ -65,9 +65,13 @@ class CompiledPlanner:
                    np.zeros((_PLIES, m), dtype=np.int64), np.zeros(2 * m, dtype=np.bool_),
                    np.zeros(1, dtype=np.int64), np.zeros(width))
         size = 1 << max(int(rules.table_entries) - 1, 1).bit_length()  # a power of two
-        self._table = (np.zeros(size, dtype=np.uint64), np.zeros(size, dtype=np.int64),
-                       np.zeros(size, dtype=np.int64), np.zeros(size),
-                       np.zeros(size, dtype=np.int64), np.zeros(size, dtype=np.int64))
+        # Two tables, used in turn: a decision searches in one and reads the other, the
+        # previous decision's, for hints (its best moves, tried first). Generations start at
+        # -1 so that nothing is a hint before the first decision.
+        self._tables = tuple((np.zeros(size, dtype=np.uint64), np.full(size, -1, dtype=np.int64),
+                              np.zeros(size, dtype=np.int64), np.zeros(size),
+                              np.zeros(size, dtype=np.int64), np.zeros(size, dtype=np.int64),
+                              np.zeros(size, dtype=np.int64)) for _ in range(2))
         self._ctr = np.zeros(kernel.N_COUNTERS, dtype=np.int64)
         self._frames = (np.zeros((_PLIES, 6)), np.zeros((_PLIES, 6), dtype=np.int64),
                         np.zeros(_PLIES, dtype=np.uint64))
@@ -75,9 +79,10 @@ class CompiledPlanner:
 
     def run(self, state: State, *, search: str | None = None, deepening: bool | None = None,
             use_table: bool = True, nodes: int | None = None,
-            seconds: float | None = None) -> Outcome:
+            seconds: float | None = None, hints: bool = False) -> Outcome:
         """One decision's search from ``state`` with the decider's horizon and beam.
-        ``nodes``/``seconds``/``deepening`` default to the rules' (``nodes=0``: unlimited)."""
+        ``nodes``/``seconds``/``deepening`` default to the rules' (``nodes=0``: unlimited);
+        ``hints``: try first the moves the previous ``run`` found best (as bouts decide)."""
         search = search or self.search
         if deepening is None:
             deepening = deepens(self.rules)
@@ -91,7 +96,7 @@ class CompiledPlanner:
         ctr = self._ctr
         gen = ctr[kernel.N_GEN] + 1
         ctr[:] = 0
-        ctr[kernel.N_GEN], ctr[kernel.N_USE_TABLE] = gen, use_table
+        ctr[kernel.N_GEN], ctr[kernel.N_USE_TABLE], ctr[kernel.N_HINTS] = gen, use_table, hints
         budget = self.rules.budget_nodes if nodes is None else nodes
         ctr[kernel.N_BUDGET] = budget if budget > 0 else 2**62
         if search == "minimax":
@@ -99,8 +104,9 @@ class CompiledPlanner:
             return Outcome(value, self._label(side, int(self._w[6][0])), int(ctr[kernel.N_NODES]),
                            0, 0, int(ctr[kernel.N_DEEPEST]), True, time.perf_counter() - t0)
         out = np.zeros(7)
-        done = kernel.deepen(self._w, self._g, self._table, ctl, ctr, self._frames, out, _MAX_DEPTH,
-                             deepening)
+        table, previous = self._tables[gen % 2], self._tables[(gen - 1) % 2]
+        done = kernel.deepen(self._w, self._g, table, previous, ctl, ctr, self._frames, out,
+                             _MAX_DEPTH, deepening)
         seconds_used = time.perf_counter() - t0
         if not done:  # not even depth 1 fitted: the first legal move, as the reference
             kernel.first_move(self._w, self._g, ctl)
@@ -119,7 +125,7 @@ class CompiledPlanner:
         return self.packed.labels[int(self.packed.successors[side, cur, j])]
 
     def decide(self, state: State) -> tuple[Move, Decision]:
-        result = self.run(state)
+        result = self.run(state, hints=self.rules.hints)
         if result.label is None:
             raise RuntimeError(f"no move found at t={state.t:.3f} s")
         move = self.model.for_decision(state).choose(state, result.label)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from collections.abc import Hashable
 from typing import Any, Protocol
 
 from planner.game import SIDES, BoutGame, Move, State
@@ -44,19 +45,24 @@ class Planner:
             raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}")
         self.model = BoutGame(library, styles, rules)
         self.search, self.rules = search, rules
+        self._hints: dict[Hashable, str] = {}  # the previous decision's best moves (labels)
 
     def decide(self, state: State) -> tuple[Move, Decision]:
         game = self.model.for_decision(state)
         if self.search == "minimax":
             result = minimax(game, state, _MAX_DEPTH)
+            self._hints = {}
         else:
             budget = Budget(seconds=self.rules.budget_s, nodes=self.rules.budget_nodes,
                             depth=_MAX_DEPTH)
-            searcher = Searcher(game, order=game.order)
+            searcher = Searcher(game, order=game.order,
+                                hints=self._hints if self.rules.hints else None,
+                                ident=_label)
             if deepens(self.rules):
                 result = searcher.best(state, budget)
             else:
                 result = searcher.once(state, _MAX_DEPTH, budget)
+            self._hints = searcher.bests
         move = result.move
         if move is None:  # cannot happen while the horizon lies ahead; say so if it does
             raise RuntimeError(f"no move found at t={state.t:.3f} s")
@@ -64,6 +70,10 @@ class Planner:
         complete = st.complete if self.search == "alphabeta" else True
         return move, Decision(SIDES[game.side(state)], state.t, move.label, result.value,
                               st.nodes, st.cutoffs, st.table_hits, st.depth, complete, st.seconds)
+
+
+def _label(move: Move) -> str:
+    return move.label
 
 
 def deepens(rules: Rules) -> bool:

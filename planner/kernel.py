@@ -54,9 +54,10 @@ N_META = 5
 # ctl[field] (float64): the searched decision (PLY0: decisions taken before it)
 CTL_HORIZON_END, CTL_ROOT_SIDE, CTL_DEADLINE, CTL_PLY0 = range(4)
 # ctr[field] (int64): what a search did, and its limits
+# N_HINTS: try the previous decision's best move first (its table, generation N_GEN - 1)
 (N_NODES, N_LEAVES, N_CUTOFFS, N_TABLE_HITS, N_CUTS, N_BUDGET, N_OUT, N_GEN, N_DEEPEST,
- N_USE_TABLE) = range(10)
-N_COUNTERS = 10
+ N_USE_TABLE, N_HINTS) = range(11)
+N_COUNTERS = 11
 EXACT, LOWER, UPPER = 0, 1, 2
 WHOLE = 2**62  # table depth of a subtree searched to its end
 PROBE = 8  # slots tried per key before the shallowest is replaced
@@ -539,8 +540,11 @@ def _slot(t, key, gen: int) -> int:  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _store(t, key, gen: int, depth: int, value: float, flag: int, best: int) -> None:  # type: ignore[no-untyped-def]
-    keys, gens, depths, values, flags, bests = t
+def _store(t, key, gen: int, depth: int, value: float, flag: int, best: int,  # type: ignore[no-untyped-def]
+           slot: int) -> None:
+    """``best``: the best move's position in this decision's list; ``slot``: its candidate
+    slot (the same action at this state in any decision: what the next decision is hinted)."""
+    keys, gens, depths, values, flags, bests, slots = t
     mask = keys.shape[0] - 1
     i = np.int64(key & np.uint64(mask))
     pick, pick_depth = -1, WHOLE + 1
@@ -552,7 +556,28 @@ def _store(t, key, gen: int, depth: int, value: float, flag: int, best: int) -> 
             pick, pick_depth = i, depths[i]
         i = (i + 1) & mask
     keys[pick], gens[pick], depths[pick] = key, gen, depth
-    values[pick], flags[pick], bests[pick] = value, flag, best
+    values[pick], flags[pick], bests[pick], slots[pick] = value, flag, best, slot
+
+
+@njit(cache=True)
+def _hinted(w, tp, ctr, ply: int, key, count: int) -> int:  # type: ignore[no-untyped-def]
+    """The position in moves[ply] of the move the previous decision found best at this state
+    (its table ``tp``, Searcher's ``hints``), or -1."""
+    if ctr[N_HINTS] == 0:
+        return -1
+    at = _slot(tp, key, ctr[N_GEN] - 1)
+    if at < 0 or tp[6][at] < 0:
+        return -1
+    j = tp[6][at]
+    for a in range(count):
+        if w[3][ply, a] == j:
+            return a
+    return -1
+
+
+@njit(cache=True)
+def _slot_of(w, ply: int, best: int) -> int:  # type: ignore[no-untyped-def]
+    return w[3][ply, best] if best >= 0 else -1
 
 
 # -- the searches (planner.search's minimax and Searcher, node for node)
@@ -661,7 +686,7 @@ def minimax(w, g, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped
 
 
 @njit(cache=True)
-def _enter(w, g, t, ctl, ctr, fr, ply: int, depth: int, alpha: float, beta: float):  # type: ignore[no-untyped-def]
+def _enter(w, g, t, tp, ctl, ctr, fr, ply: int, depth: int, alpha: float, beta: float):  # type: ignore[no-untyped-def]
     """The start of Searcher._ab (ply > 0) or _root (ply 0) on stack[ply]: (True, 0) when a
     frame was set up to search its moves, (False, value) when the node is a leaf, a table
     hit, or the budget is spent (ctr[N_OUT] then says so)."""
@@ -694,6 +719,8 @@ def _enter(w, g, t, ctl, ctr, fr, ply: int, depth: int, alpha: float, beta: floa
             first = t[5][at]
     side = side_of(row)
     count = expand(w, g, ctl, ply)
+    if use_table and not 0 <= first < count:
+        first = _hinted(w, tp, ctr, ply, keys[ply], count)
     order_moves(w, ply, count, first)
     fi[ply, I_DEPTH], fi[ply, I_K], fi[ply, I_COUNT] = depth, 0, count
     fi[ply, I_BEST_AT], fi[ply, I_CUTS0], fi[ply, I_SIDE] = -1, ctr[N_CUTS], side
@@ -703,7 +730,7 @@ def _enter(w, g, t, ctl, ctr, fr, ply: int, depth: int, alpha: float, beta: floa
 
 
 @njit(cache=True)
-def root(w, g, t, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped-def]
+def root(w, g, t, tp, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped-def]
     """Searcher._root and _ab from stack[0] to ``depth``: ties at the root go to the move
     listed first, whatever the order; the best move's position in moves[0] goes to w[6][0]
     (-1: none). Stops at once when the budget is spent (ctr[N_OUT])."""
@@ -712,7 +739,7 @@ def root(w, g, t, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped
     n_labels = (stack.shape[1] - USAGE) // 2
     use_table = ctr[N_USE_TABLE] != 0
     w[6][0] = -1
-    pushed, value = _enter(w, g, t, ctl, ctr, fr, 0, depth, -INF, INF)
+    pushed, value = _enter(w, g, t, tp, ctl, ctr, fr, 0, depth, -INF, INF)
     if not pushed:
         return value
     ply = 0
@@ -720,7 +747,7 @@ def root(w, g, t, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped
         k, count, side = fi[ply, I_K], fi[ply, I_COUNT], fi[ply, I_SIDE]
         if k < count and side == CHANCE:  # an outcome, searched with the full window
             chance_play(stack, ply, k, g)
-            pushed, value = _enter(w, g, t, ctl, ctr, fr, ply + 1, fi[ply, I_DEPTH], -INF, INF)
+            pushed, value = _enter(w, g, t, tp, ctl, ctr, fr, ply + 1, fi[ply, I_DEPTH], -INF, INF)
             if ctr[N_OUT] != 0:
                 return 0.0
             if pushed:
@@ -737,7 +764,7 @@ def root(w, g, t, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped
                     alpha = np.nextafter(best, -INF) if a < best_at else best
                 else:
                     beta = np.nextafter(best, INF) if a < best_at else best
-            pushed, value = _enter(w, g, t, ctl, ctr, fr, ply + 1, fi[ply, I_DEPTH] - 1,
+            pushed, value = _enter(w, g, t, tp, ctl, ctr, fr, ply + 1, fi[ply, I_DEPTH] - 1,
                                    alpha, beta)
             if ctr[N_OUT] != 0:
                 return 0.0
@@ -748,7 +775,8 @@ def root(w, g, t, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped
             best, best_at = ff[ply, F_BEST], fi[ply, I_BEST_AT]
             if ply == 0:
                 if use_table:
-                    _store(t, keys[0], ctr[N_GEN], fi[0, I_DEPTH], best, EXACT, best_at)
+                    _store(t, keys[0], ctr[N_GEN], fi[0, I_DEPTH], best, EXACT, best_at,
+                           _slot_of(w, 0, best_at))
                 w[6][0] = best_at
                 return best
             if use_table and side != CHANCE:
@@ -759,7 +787,7 @@ def root(w, g, t, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped
                     flag = LOWER
                 whole = ctr[N_CUTS] == fi[ply, I_CUTS0]
                 _store(t, keys[ply], ctr[N_GEN], WHOLE if whole else fi[ply, I_DEPTH], best,
-                       flag, best_at)
+                       flag, best_at, _slot_of(w, ply, best_at))
             value = best
             ply -= 1
             k, count, side = fi[ply, I_K], fi[ply, I_COUNT], fi[ply, I_SIDE]
@@ -791,7 +819,7 @@ def root(w, g, t, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped
 
 
 @njit(cache=True)
-def deepen(w, g, t, ctl, ctr, fr, out, max_depth: int, deepening: bool) -> int:  # type: ignore[no-untyped-def]
+def deepen(w, g, t, tp, ctl, ctr, fr, out, max_depth: int, deepening: bool) -> int:  # type: ignore[no-untyped-def]
     """Searcher.iterate and best: depths 1, 2, ... (or ``max_depth`` at once) until the
     budget runs out or a search reaches the horizon on every line. ``out`` gets, for the
     deepest completed search: value, move position, nodes, cutoffs, table hits, depth,
@@ -799,7 +827,7 @@ def deepen(w, g, t, ctl, ctr, fr, out, max_depth: int, deepening: bool) -> int: 
     done = 0
     for depth in range(1 if deepening else max_depth, max_depth + 1):
         ctr[N_CUTS] = 0
-        value = root(w, g, t, ctl, ctr, fr, depth)
+        value = root(w, g, t, tp, ctl, ctr, fr, depth)
         if ctr[N_OUT] != 0:
             break
         done += 1

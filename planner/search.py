@@ -14,7 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Hashable, Iterator, Sequence
+from collections.abc import Callable, Hashable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Generic, Protocol, TypeVar
 
@@ -109,12 +109,20 @@ class Searcher(Generic[S, M]):
     ``order(state, moves)`` may reorder moves (best first); the table keeps, per state key,
     the depth searched, a value with its bound type, and the best move, which is tried first
     on the next iteration.
+
+    ``hints`` (with the table): per state key, the ``ident`` of the move an earlier search
+    found best there, tried first where this search's table has no best move yet. A bout's
+    decisions search overlapping trees, so the previous decision's ``bests`` order the next
+    one's moves well (at a 1-s horizon 21% of minimax's nodes over a bout instead of 25%).
     """
 
     game: Game[S, M]
     order: Callable[[S, Sequence[M]], Sequence[M]] | None = None
     use_table: bool = True
     table: dict[Hashable, tuple[int, float, int, int]] = field(default_factory=dict)
+    hints: Mapping[Hashable, Hashable] | None = None
+    ident: Callable[[M], Hashable] = lambda m: m  # a move's identity across searches
+    bests: dict[Hashable, Hashable] = field(default_factory=dict)  # the hints this one leaves
 
     def search(self, state: S, depth: int, budget: Budget | None = None,
                stats: SearchStats | None = None) -> Result[M]:
@@ -176,10 +184,22 @@ class Searcher(Generic[S, M]):
             rank = {id(m): k for k, m in enumerate(self.order(state, moves))}
             indexed.sort(key=lambda im: rank.get(id(im[1]), len(moves)))
         if self.use_table:
-            entry = self.table.get(self.game.key(state))
+            key = self.game.key(state)
+            entry = self.table.get(key)
             if entry is not None and 0 <= entry[3] < len(moves):
                 indexed.sort(key=lambda im: im[0] != entry[3])
+            elif self.hints and (hint := self.hints.get(key)) is not None:
+                indexed.sort(key=lambda im: self.ident(im[1]) != hint)
         return indexed
+
+    def _remember(self, key: Hashable, entry: tuple[int, float, int, int],
+                  moves: Sequence[M]) -> None:
+        """Store ``entry`` in the table, and its best move in ``bests``."""
+        self.table[key] = entry
+        if entry[3] >= 0:
+            self.bests[key] = self.ident(moves[entry[3]])
+        else:
+            self.bests.pop(key, None)
 
     def _root(self, state: S, depth: int) -> tuple[float, M | None]:
         self._tick()
@@ -212,7 +232,7 @@ class Searcher(Generic[S, M]):
             else:
                 beta = min(beta, best_val)
         if self.use_table:
-            self.table[game.key(state)] = (depth, best_val, _EXACT, best_idx)
+            self._remember(game.key(state), (depth, best_val, _EXACT, best_idx), moves)
         return best_val, moves[best_idx] if best_idx >= 0 else None
 
     def _ab(self, state: S, depth: int, alpha: float, beta: float) -> float:
@@ -258,7 +278,8 @@ class Searcher(Generic[S, M]):
             elif best >= b0:
                 flag = _LOWER
             # A subtree searched to its terminal states holds for any depth.
-            self.table[key] = (depth if self._cuts > cuts0 else _WHOLE, best, flag, best_idx)
+            self._remember(key, (depth if self._cuts > cuts0 else _WHOLE, best, flag, best_idx),
+                           moves)
         return best
 
 

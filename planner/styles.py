@@ -62,6 +62,7 @@ class Rules:
     landing_model: str  # "threshold" or "chance" (chance nodes inside chance_band)
     chance_band: tuple[float, float]
     deepen: bool = True  # iterative deepening under the node budget (always under a time limit)
+    hints: bool = True  # a bout's decisions try the previous decision's best moves first
 
 
 _STYLE_FIELDS = ("horizon_s", "range_m", "wl", "wf", "wc")  # and beam
@@ -179,4 +180,5 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
                               LANDING_MODELS),
         chance_band=_band(cfg.get("chance_band", [0.0, 1.0])),
         deepen=_flag("planner.budget.deepen", budget.get("deepen", True)),
+        hints=_flag("planner.budget.hints", budget.get("hints", True)),
     )

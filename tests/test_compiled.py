@@ -146,6 +146,21 @@ def test_whole_bouts_are_the_same_bytes_with_either_engine(data, tmp_path):
         assert {"bout.parquet", "A.bvh", "B.bvh"} <= set(files["compiled"])
 
 
+def test_decisions_hinted_by_the_last_one_cost_less_and_the_same_in_both_engines(lib):
+    styles = (style(CFG, "long"), style(CFG, "short"))
+    bouts = {(engine, hints): run_bout(lib, styles, dataclasses.replace(RULES, hints=hints),
+                                       8.0, 11, start_distance=1.1, engine=engine)
+             for engine in ("reference", "compiled") for hints in (True, False)}
+    first = bouts["compiled", True].table()
+    assert all(b.table().equals(first) for b in bouts.values())  # ordering changes no move
+    for hints in (True, False):
+        nodes = {e: [d.nodes for d in bouts[e, hints].decisions]
+                 for e in ("reference", "compiled")}
+        assert nodes["reference"] == nodes["compiled"]  # node for node, hints and all
+    total = {h: sum(d.nodes for d in bouts["compiled", h].decisions) for h in (True, False)}
+    assert total[True] < total[False]
+
+
 def test_packing_keeps_every_field(states, answers):
     n = len(states[0].a.usage)
     for s in states[:5] + answers[:2]:
