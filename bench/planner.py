@@ -198,14 +198,19 @@ def bench_bouts(runs: int, curated: Path) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for beam, tag in ((None, "beam"), (WIDE, "wide")):
         st = _with(style(cfg, "long"), beam=beam)
-        times, search_s, bout = [], [], None
+        times, cpu, search_s, bout = [], [], [], None
         for k in range(runs):
+            c0 = time.process_time()
             bout, seconds = _bout(lib, rules, st, 60.0, 100 + k)
+            cpu.append(time.process_time() - c0)
             times.append(seconds)
             search_s.append(bout.summary["search_s"])
         assert bout is not None
         out[f"bout_60s_long_long_{tag}_s"] = round(statistics.median(times), 3)
         out[f"bout_60s_{tag}_runs_s"] = [round(t, 3) for t in times]
+        # CPU seconds of the one planning process: what one core of its own would take,
+        # nearly, when other jobs share the cores (the wall clock then counts their turns).
+        out[f"bout_60s_long_long_{tag}_cpu_s"] = round(statistics.median(cpu), 3)
         out[f"bout_60s_{tag}_nodes"] = bout.summary["nodes"]
         out[f"bout_60s_{tag}_incomplete_decisions"] = bout.summary["incomplete_decisions"]
         out[f"ms_per_boxer_frame_{tag}"] = round(

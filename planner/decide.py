@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Hashable
 from dataclasses import dataclass
 from pathlib import Path
-from collections.abc import Hashable
 from typing import Any, Protocol
 
 from planner.game import SIDES, BoutGame, Move, State
