@@ -211,7 +211,8 @@ def stitch(steps: list[Step], clips: list[tuple[str, int, float, float]],
         nxt = steps[i + 1] if i + 1 < len(steps) else None
         block = _place(block, src, t_src, s, nxt, sel, t_out)
         if prev_last is not None and n_blend > 0:
-            _blend(block, prev_last, rot_cols, src.root_pos_cols[1], n_blend)
+            n = _fade_frames(src, prev_last, block[0], n_blend)
+            _blend(block, prev_last, rot_cols, src.root_pos_cols[1], n)
         out[sel] = block
         which[sel], shown[sel] = i, t_src
         if src.contacts is not None:  # the frame shown, whatever the warp, turn and correction
@@ -271,6 +272,23 @@ def _place(block: np.ndarray, src: SourceMotion, t_src: np.ndarray, s: Step, nxt
     out[:, px] = gx / src.scale - src.motion.offsets[0][0]
     out[:, pz] = gz / src.scale - src.motion.offsets[0][2]
     return out
+
+
+# The fade of a junction's jump moves no joint faster than this on its own: a reaction that
+# cuts a kick short jumps the leg by most of a metre, which 0.1 s would turn into an 18 m/s
+# toe (the captures' fastest joint moves 10-12 m/s).
+FADE_SPEED_MPS = 3.0
+
+
+def _fade_frames(src: SourceMotion, before: np.ndarray, after: np.ndarray, n: int) -> int:
+    """Frames of a junction's fade: at least ``n``, more where the pose jumps far (the
+    smoothstep's fastest rate is 1.5 times its mean)."""
+    m = src.motion
+    pair = Motion(m.joint_names, m.parents, m.offsets, m.channels, np.stack([before, after]),
+                  m.frame_time, m.end_sites, [], "junction")
+    p = pair.positions() * src.scale
+    jump = float(np.linalg.norm(p[1] - p[0], axis=1).max())
+    return max(n, math.ceil(1.5 * jump / (FADE_SPEED_MPS * m.frame_time)))
 
 
 def _blend(block: np.ndarray, prev_last: np.ndarray, rot_cols: np.ndarray, height_col: int,

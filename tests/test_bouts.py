@@ -14,11 +14,11 @@ import yaml
 from conftest import build_small_data
 from typer.testing import CliRunner
 
-from pipeline.bvh import read_bvh
+from pipeline.bvh import Motion, read_bvh
 from pipeline.cli import app
 from pipeline.schemas import BOUT_SCHEMA
 from planner.bouts import BoutSpec, bout_specs, play, run_experiments
-from planner.export import load_source, pick_clips, stitch
+from planner.export import FADE_SPEED_MPS, _fade_frames, load_source, pick_clips, stitch
 
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
@@ -214,10 +214,34 @@ def test_junction_blends_last_a_time_not_a_frame_count(data):
     starts = starts[(starts > 0) & (starts + n < len(hard))]
     assert len(starts) >= 3
     moved = np.abs(soft.motion.frames - hard).max(axis=1) > 1e-9
+    checked = 0
     for k in starts:
         if np.diff(soft.clip[k:k + n + 1]).any():
             continue  # a step shorter than the blend
-        assert moved[k] and not moved[k + n], (k, np.flatnonzero(moved[k:k + 2 * n]))
+        assert moved[k:k + n].all(), (k, np.flatnonzero(moved[k:k + 2 * n]))  # at least 0.1 s
+        checked += 1
+    assert checked >= 3
+
+
+def test_a_far_jump_fades_longer_so_the_fade_stays_under_its_speed(data):
+    src = load_source(data / "raw", "synth_000", "A")
+    m = src.motion
+    pose = m.frames[100]
+    assert _fade_frames(src, pose, pose, 6) == 6  # nothing to fade: the least
+    first = sum(len(c) for c in m.channels[:m.joint_index("LeftHip")])
+    thigh = [first + k for k, c in enumerate(m.channels[m.joint_index("LeftHip")])
+             if c.endswith("rotation")]
+    bent = pose.copy()
+    bent[thigh[0]] += 80.0  # the thigh swung 80 degrees: the toe moves most of a metre
+    n = _fade_frames(src, pose, bent, 6)
+    assert n > 6
+    # A linear fade over n frames: its mean rate, which the smoothstep exceeds by 1.5x.
+    faded = np.stack([pose + (bent - pose) * w for w in np.linspace(0.0, 1.0, n + 1)])
+    p = Motion(m.joint_names, m.parents, m.offsets, m.channels, faded, m.frame_time,
+               m.end_sites, [], "fade").positions() * src.scale
+    fastest = np.linalg.norm(np.diff(p, axis=0), axis=2).max() / m.frame_time
+    # The jump is measured as a chord; the toe swings along an arc 9% longer at 80 degrees.
+    assert FADE_SPEED_MPS / 1.5 * 0.8 < fastest <= 1.1 * FADE_SPEED_MPS / 1.5, fastest
 
 
 def test_bad_input_is_a_clear_error(data, tmp_path):
