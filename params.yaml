@@ -220,6 +220,10 @@ planner:
   # over landing and missing; outside it, the threshold).
   landing_model: threshold
   chance_band: [0.1, 0.9]
+  # A strike launched but not landed when a line of the search reaches the horizon:
+  # expected (the leaf counts what resolving it would: its expected damage, what the
+  # victim's defense as it stands avoids) or ignore (it counted for nothing).
+  horizon_strikes: expected
   reach_m: {l_hand: 0.66, r_hand: 0.66, l_foot: 0.82, r_foot: 0.82}   # pelvis to pelvis
   reach_soft_m: 0.12       # the chance of landing falls to 0 this far beyond reach
   range_sd_m: 0.2          # F_loc: width of the preferred-range bump

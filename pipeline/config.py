@@ -256,6 +256,7 @@ class PlannerConfig:
     counter_s: float = bounds(gt=0, le=10)
     opponent_model: Literal["own", "theirs"]
     landing_model: Literal["threshold", "chance"]
+    horizon_strikes: Literal["expected", "ignore"]
     chance_band: tuple[float, float] = bounds(ge=0, le=1)
     reach_m: dict[Limb, float] = bounds(gt=0)
     reach_soft_m: float = bounds(gt=0)

@@ -81,6 +81,7 @@ class _World(BoutGame):
         super().__init__(*args, **kwargs)
         self.outcome = lambda p: bool(rng.random() < p)
         self.band = None  # the world draws every outcome
+        self.settle = False  # and resolves every strike: no horizon
         self.events: list[tuple[int, float, bool, bool, Body]] = []
         self.defended: list[tuple[int, float]] = []  # (side, time) of every defense that counted
 

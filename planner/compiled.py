@@ -88,6 +88,7 @@ class CompiledPlanner:
         ctl = np.array([state.t + self.model.styles[side].horizon_s, side,
                         t0 + budget_s if math.isfinite(budget_s) and budget_s > 0 else math.inf,
                         sum(state.a.usage) + sum(state.b.usage)], dtype=float)
+        self.packed.rules[kernel.R_HORIZON_END] = ctl[kernel.CTL_HORIZON_END]
         ctr = self._ctr
         gen = ctr[kernel.N_GEN] + 1
         ctr[:] = 0

@@ -286,6 +286,11 @@ class BoutGame:
         # node of the search (land or miss, weighted by the chance); outside it, the threshold.
         # The world (planner.bout) draws every outcome instead: no chance nodes there.
         self.band = rules.chance_band if rules.landing_model == "chance" else None
+        # horizon_strikes "expected": a line that reaches the horizon with a strike launched
+        # but not yet landed is worth what resolving it would add (its expected damage and
+        # what the victim's defense, as it stands, avoids); ignoring it made a strike late in
+        # the line pure cost, and an opponent's pure free. The world resolves every strike.
+        self.settle = rules.horizon_strikes == "expected"
 
     def _choices_table(self, side: int) -> dict[int, _Choices]:
         out = {}
@@ -556,11 +561,27 @@ class BoutGame:
         while True:
             pending = self._pending(state)
             if pending is None:
-                return state
+                return self._settled(state) if self.settle else state
             side, ti, p = pending
             if self.band is not None and self.band[0] < p < self.band[1]:
                 return state
             state = self._resolve(state, side, ti)
+
+    def _settled(self, state: State) -> State:
+        """``state`` with the expected effect of the strikes still in flight added to its
+        score if it ends the line (the horizon reached); otherwise ``state`` itself."""
+        if state.t < self.horizon_end - 1e-9:
+            return state
+        score = state.score
+        for side in (0, 1):
+            attacker = state[side]
+            if attacker.impact < INF:
+                kind = self.kinds[side][attacker.label]
+                p, geom = self._chance(attacker, state[1 - side], kind, attacker.impact)
+                gain_att = self.styles[side].wf * p * kind.damage
+                gain_def = self.styles[1 - side].wf * (geom - p) * kind.damage
+                score = score + (1.0 if side == 0 else -1.0) * (gain_att - gain_def)
+        return state._replace(score=score)
 
     def _pending(self, state: State) -> tuple[int, float, float] | None:
         """(attacker side, impact time, chance) of the strike due before the next decision."""

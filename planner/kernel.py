@@ -43,7 +43,7 @@ S_HORIZON, S_RANGE, S_WL, S_WF, S_WC = range(5)
 # rules[field]
 (R_MIN_SEP, R_MIN_SEP_SQ, R_MAX_TURN, R_COS_BACK, R_LAND, R_REACH_SOFT, R_RANGE_SD, R_FACE,
  R_OVERLAP, R_DURATION_COST, R_USAGE_COST, R_PERCEPTION, R_THEIRS, R_CHANCE, R_CHANCE_LO,
- R_CHANCE_HI) = range(16)
+ R_CHANCE_HI, R_SETTLE, R_HORIZON_END) = range(18)  # R_HORIZON_END: set per search
 # cand[ply, j, field]: one decision's candidates; the last j of each ply is carrying on
 C_END, C_EX, C_EZ, C_EYAW, C_D, C_COS, C_GAIN, C_RANK, C_IMPACT = range(9)
 N_CAND = 9
@@ -254,11 +254,34 @@ def _chancy(p: float, rules) -> bool:  # type: ignore[no-untyped-def]
 def advance(row, g) -> None:  # type: ignore[no-untyped-def]
     """Resolve every strike that lands before the next decision, in time order, up to the
     first that is a chance node (BoutGame._advance)."""
+    rules = g[10]
     while True:
         side, ti, p = pending(row, g)
-        if side < 0 or _chancy(p, g[10]):
+        if side < 0:
+            if rules[R_SETTLE] != 0.0 and time_of(row) >= rules[R_HORIZON_END] - 1e-9:
+                settle(row, g)
+            return
+        if _chancy(p, rules):
             return
         resolve(row, side, ti, -1.0, g)
+
+
+@njit(cache=True)
+def settle(row, g) -> None:  # type: ignore[no-untyped-def]
+    """The expected effect of the strikes in flight at the horizon, added to the score
+    (BoutGame._settled)."""
+    kind, answer, latest, style, rules = g[0], g[5], g[6], g[8], g[10]
+    for side in range(2):
+        att, vic = BODY + BODY_WIDTH * side, BODY + BODY_WIDTH * (1 - side)
+        ti = row[att + IMPACT]
+        if ti < INF:
+            alab = int(row[att + LABEL])
+            p, geom = _chance(row, att, vic, kind[side, alab, K_REACH], ti, answer, latest,
+                              rules[R_REACH_SOFT])
+            dmg = kind[side, alab, K_DAMAGE]
+            gain_att = style[side, S_WF] * p * dmg
+            gain_def = style[1 - side, S_WF] * (geom - p) * dmg
+            row[SCORE] = row[SCORE] + (1.0 if side == 0 else -1.0) * (gain_att - gain_def)
 
 
 @njit(cache=True)

@@ -42,7 +42,7 @@ class PackedGame:
     reaction: np.ndarray  # (2, n) int64: the reaction a strike of this label forces
     style: np.ndarray  # (2, 5) float64
     beam: np.ndarray  # (2, b) int64, padded with the last width
-    rules: np.ndarray  # (16,) float64
+    rules: np.ndarray  # (18,) float64; the last, the horizon's end, set per search
 
     @property
     def arrays(self) -> tuple[np.ndarray, ...]:
@@ -89,7 +89,8 @@ def pack_game(game: BoutGame) -> PackedGame:
                       game._cos_back, r.land_threshold, r.reach_soft_m, r.range_sd_m,
                       r.face_weight, r.overlap_penalty, r.duration_cost, r.usage_cost,
                       r.perception_s, float(r.opponent_model == "theirs"),
-                      float(r.landing_model == "chance"), *r.chance_band])
+                      float(r.landing_model == "chance"), *r.chance_band,
+                      float(r.horizon_strikes == "expected"), np.inf])
     return PackedGame(tuple(game.labels), kind, succ, n_succ, move, any_strike,
                       game._answer.copy(), game._latest.copy(), reaction, style, beam, rules)
 

@@ -62,6 +62,9 @@ class Rules:
     landing_model: str  # "threshold" or "chance" (chance nodes inside chance_band)
     chance_band: tuple[float, float]
     deepen: bool = True  # iterative deepening under the node budget (always under a time limit)
+    # A strike launched but not resolved when a line reaches the horizon: "expected" (its
+    # expected effect is added to the leaf, as resolving it would) or "ignore".
+    horizon_strikes: str = "ignore"
 
 
 _STYLE_FIELDS = ("horizon_s", "range_m", "wl", "wf", "wc")  # and beam
@@ -77,6 +80,7 @@ def _number(where: str, value: Any, *, positive: bool = False) -> float:
 
 OPPONENT_MODELS = ("own", "theirs")
 LANDING_MODELS = ("threshold", "chance")
+HORIZON_STRIKES = ("expected", "ignore")
 
 
 def _band(value: Any) -> tuple[float, float]:
@@ -179,4 +183,6 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
                               LANDING_MODELS),
         chance_band=_band(cfg.get("chance_band", [0.0, 1.0])),
         deepen=_flag("planner.budget.deepen", budget.get("deepen", True)),
+        horizon_strikes=_choice("planner.horizon_strikes", cfg.get("horizon_strikes", "ignore"),
+                                HORIZON_STRIKES),
     )

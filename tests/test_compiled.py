@@ -45,7 +45,7 @@ def lib(data):
 def states(lib):
     """Decision states of a real bout (long against short, strikes drawn)."""
     styles = (style(CFG, "long"), style(CFG, "short"))
-    return run_bout(lib, styles, RULES, 8.0, 11, start_distance=1.1,
+    return run_bout(lib, styles, RULES, 12.0, 11, start_distance=1.1,
                     engine="reference").states
 
 
@@ -90,7 +90,7 @@ def test_chance_nodes_give_the_same_expected_values_in_both_engines(lib, states,
     game, fast = BoutGame(lib, (st, st), rules), CompiledPlanner(lib, (st, st), rules)
     threshold = CompiledPlanner(lib, (st, st), RULES)
     differs = 0
-    for s in states[:6] + answers[:2]:
+    for s in states[:12] + answers[:3]:
         game.for_decision(s)
         want, mm = Searcher(game, order=game.order).search(s, 64), minimax(game, s, 64)
         assert want.value == pytest.approx(mm.value, abs=1e-9)  # alpha-beta over chance nodes
