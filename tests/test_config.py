@@ -51,6 +51,7 @@ def test_the_project_params_load_into_typed_frozen_sections():
     assert cfg.taxonomy["jab"].limb == "l_hand" and cfg.taxonomy["guard"].limb is None
     assert cfg.planner.styles["long"].beam == (12, 8, 4, 2)
     assert cfg.planner.landing_model == "threshold" and cfg.planner.chance_band == (0.1, 0.9)
+    assert cfg.planner.horizon_strikes == "expected"
     assert cfg.experiments.horizons == (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
     with pytest.raises(dataclasses.FrozenInstanceError):
         cfg.segment.threshold = 1.0  # type: ignore[misc]
@@ -67,6 +68,8 @@ def test_the_project_params_load_into_typed_frozen_sections():
      r"planner\.styles\.long\.horizonn_s: unknown key \(did you mean 'horizon_s'\?\)"),
     (_with("planner.landing_model", "dice"), r"planner\.landing_model: expected one of "
                                              r"threshold, chance"),
+    (_with("planner.horizon_strikes", "later"), r"planner\.horizon_strikes: expected one of "
+                                                r"expected, ignore"),
     (_with("experiments.horizon_style", "brawler"), r"experiments\.horizon_style: expected one "
                                                     r"of the styles"),
     (_with("cluster.n_clusters", 100000), r"cluster\.n_clusters: expected a whole number >= 2 "

@@ -213,6 +213,30 @@ def test_horizon_ends_the_search_and_values_add_up_the_route():
     assert s.score == pytest.approx(result.value)
 
 
+def test_a_strike_in_flight_at_the_horizon_counts_its_expected_damage():
+    # A jabs at 0.5 s (impact 0.7 s); B, guarding until 2 s, answers at 0.55 s: past a
+    # horizon at 0.54 s, so the line ends with the jab in the air.
+    values = {}
+    for mode in ("expected", "ignore"):
+        game = toy_game(horizon_strikes=mode)
+        s0 = game.start(distance=0.6)
+        s0 = s0._replace(b=s0.b._replace(end=2.0))
+        game.for_decision(s0)
+        game.horizon_end = 0.54
+        child = game.play(s0, game.choose(s0, "jab"))
+        assert game.is_terminal(child) and child.a.impact == pytest.approx(0.7)
+        values[mode] = game.value(child)
+    # In reach, aimed, no defense running: the jab's whole damage (1.0, wf 1.0) for A.
+    assert values["expected"] - values["ignore"] == pytest.approx(1.0)
+    # Before the horizon nothing is settled: the strike resolves when it lands.
+    game = toy_game(horizon_strikes="expected")
+    s0 = game.start(distance=0.6)
+    game.for_decision(s0)
+    child = game.play(s0, game.choose(s0, "jab"))
+    assert not game.is_terminal(child) and child.score == toy_game(
+        horizon_strikes="ignore").for_decision(s0).play(s0, game.choose(s0, "jab")).score
+
+
 def test_real_state_equality_of_minimax_and_alphabeta_on_toy_trees():
     game = toy_game("infighter", "outboxer", beam=(3, 2))
     s0 = game.start(distance=0.9)
