@@ -1,0 +1,105 @@
+"""Foresight probes: one planner setting changed at a time, seeded bouts, sides alternating.
+
+The figures of README "Foresight, measured" (issue #17): a matchup of two styles (a style may
+be another with its horizon changed, ``--horizon``) played ``--bouts`` times with the
+experiments' seeds and sides, optionally with planner keys overridden (``--set
+horizon_strikes=ignore``, ``--set landing_model=chance``, ``--set budget.nodes=400000``), and
+what decides the claims: the first style's out-hit share, hits, defenses, counters, attacks,
+and the decisions whose search ran out of nodes (those fall back to the first legal move).
+
+    python -m bench.foresight --tables data/curated --first short --horizon 3 --bouts 40 \\
+        --set horizon_strikes=ignore
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from pipeline.executor import map_jobs
+from planner.bouts import BoutSpec, play
+from planner.verdicts import wilson
+
+Job = tuple[BoutSpec, str, dict[str, Any], str]
+
+
+def _one(job: Job) -> dict[str, Any]:
+    spec, curated, cfg, first = job
+    bout = play(spec, Path(curated), cfg)
+    s = bout.summary
+    order = (first, "B" if first == "A" else "A")
+    fallback = {f: sum(1 for d in bout.decisions if d.fighter == f and d.nodes == 0)
+                for f in "AB"}
+    return {key: [s[key][f] for f in order] for key in ("hits", "defenses", "counters",
+                                                          "attacks")} | {
+        "first": first, "fallback": [fallback[f] for f in order]}
+
+
+def _value(text: str) -> Any:
+    return yaml.safe_load(text)
+
+
+def probe(curated: Path, params: dict[str, Any], first: str, second: str, bouts: int,
+          horizon: float | None = None, overrides: dict[str, Any] | None = None,
+          jobs: int = 2) -> dict[str, Any]:
+    """The matchup ``first`` vs ``second`` over ``bouts`` seeded bouts (the first style's
+    horizon set to ``horizon`` if given), with planner keys overridden (dotted names)."""
+    cfg = copy.deepcopy(params["planner"])
+    for key, value in (overrides or {}).items():
+        node = cfg
+        *path, last = key.split(".")
+        for part in path:
+            node = node[part]
+        node[last] = value
+    name = first
+    if horizon is not None:
+        name = f"{first}_{horizon:g}s"
+        cfg["styles"][name] = {**cfg["styles"][first], "horizon_s": float(horizon)}
+    ex = params["experiments"]
+    jobs_list: list[Job] = []
+    for k in range(bouts):
+        side = "A" if k % 2 == 0 else "B"
+        a, b = (name, second) if side == "A" else (second, name)
+        jobs_list.append((BoutSpec(f"probe_{k:02d}", a, b, float(ex["seconds"]),
+                                   int(ex["seed"]) + k), str(Path(curated).resolve()), cfg,
+                          side))
+    res = map_jobs(_one, jobs_list, jobs=jobs, names=[j[0].bout_id for j in jobs_list])
+    h = np.array([r["hits"] for r in res], dtype=float)
+    out: dict[str, Any] = {"first": name, "second": second, "bouts": bouts,
+                           "overrides": overrides or {},
+                           "first_outhits": wilson(int((h[:, 0] > h[:, 1]).sum()), bouts)}
+    for key in ("hits", "defenses", "counters", "attacks"):
+        out[key] = [round(float(v), 2) for v in np.mean([r[key] for r in res], axis=0)]
+    out["fallback_decisions"] = [int(v) for v in np.sum([r["fallback"] for r in res], axis=0)]
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--tables", type=Path, default=Path("data/curated"))
+    parser.add_argument("--params", type=Path, default=Path("params.yaml"))
+    parser.add_argument("--first", default="short")
+    parser.add_argument("--second", default="short")
+    parser.add_argument("--horizon", type=float, default=None)
+    parser.add_argument("--bouts", type=int, default=40)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="a planner key (dotted, e.g. budget.nodes) and its value")
+    args = parser.parse_args()
+    params = yaml.safe_load(args.params.read_text())
+    overrides = {}
+    for item in args.set:
+        key, _, value = item.partition("=")
+        overrides[key] = _value(value)
+    print(json.dumps(probe(args.tables, params, args.first, args.second, args.bouts,
+                           args.horizon, overrides, args.jobs)))
+
+
+if __name__ == "__main__":
+    main()
