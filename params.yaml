@@ -243,7 +243,8 @@ planner:
   # styles' beams against 126-209% when deepening (README "The planner, measured"). table_entries
   # bounds the compiled engine's transposition table (48 bytes an entry). 100,000 nodes: a
   # long decision at [12, 8, 4, 2] took up to 13,600 on the default tables but ran out of
-  # 20,000 on small ones (an incomplete search falls back to the first legal move).
+  # 20,000 on small ones. A search that runs out answers with the deepest iterative-deepening
+  # search that fits in a budget of its own (it fell back to the first legal move before).
   budget: {nodes: 100000, seconds: 0, deepen: false, table_entries: 262144}
   # A style: horizon (s), preferred range (m, pelvis to pelvis), the objective's weights, and
   # beam: the moves kept at each decision ahead after pruning (best immediate effect first;

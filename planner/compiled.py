@@ -103,6 +103,9 @@ class CompiledPlanner:
         done = kernel.deepen(self._w, self._g, self._table, ctl, ctr, self._frames, out, _MAX_DEPTH,
                              deepening)
         seconds_used = time.perf_counter() - t0
+        if not done and not deepening:  # as the reference: the deepest search that fits
+            return self.run(state, search=search, deepening=True, use_table=use_table,
+                            nodes=nodes, seconds=seconds)
         if not done:  # not even depth 1 fitted: the first legal move, as the reference
             kernel.first_move(self._w, self._g, ctl)
             return Outcome(state.score, self._label(side, 0), 0, 0, 0, 0, False, seconds_used)

@@ -57,6 +57,10 @@ class Planner:
                 result = searcher.best(state, budget)
             else:
                 result = searcher.once(state, _MAX_DEPTH, budget)
+                if result.stats.nodes == 0:
+                    # The one search ran out of nodes: rather than the first legal move, the
+                    # deepest search that fits in a budget of its own (a shorter look ahead).
+                    result = Searcher(game, order=game.order).best(state, budget)
         move = result.move
         if move is None:  # cannot happen while the horizon lies ahead; say so if it does
             raise RuntimeError(f"no move found at t={state.t:.3f} s")

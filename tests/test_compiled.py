@@ -108,7 +108,7 @@ def test_decisions_under_the_budget_match_the_reference_exactly(lib, states, ans
     ref, fast = Planner(lib, styles, RULES), make_planner(lib, styles, RULES)
     tight = dataclasses.replace(RULES, budget_nodes=150)  # runs out: the deepest completed
     ref_t, fast_t = Planner(lib, styles, tight), CompiledPlanner(lib, styles, tight)
-    once = dataclasses.replace(RULES, deepen=False, budget_nodes=150)  # one search, or none
+    once = dataclasses.replace(RULES, deepen=False, budget_nodes=150)  # one search, or deepening
     ref_o, fast_o = Planner(lib, styles, once), CompiledPlanner(lib, styles, once)
     for s in states[:10] + answers[:3]:
         for r, f in ((ref, fast), (ref_t, fast_t), (ref_o, fast_o)):
@@ -117,8 +117,10 @@ def test_decisions_under_the_budget_match_the_reference_exactly(lib, states, ans
             assert (d1.nodes, d1.cutoffs, d1.table_hits, d1.depth, d1.complete) == (
                 d2.nodes, d2.cutoffs, d2.table_hits, d2.depth, d2.complete)
     assert not all(fast_t.decide(s)[1].complete for s in states[:10])
-    outcomes = {fast_o.decide(s)[1].nodes == 0 for s in states[:10]}
-    assert outcomes == {True, False}  # some searches fit in 150 nodes, some do not
+    once_decisions = [fast_o.decide(s)[1] for s in states[:10]]
+    assert {d.complete for d in once_decisions} == {True, False}  # some fit in 150 nodes
+    # One that ran out answers with the deepest search that fits, not the first legal move.
+    assert all(d.nodes > 0 and d.depth >= 1 for d in once_decisions)
 
 
 def test_a_tiny_table_changes_the_cost_not_the_answer(lib, states):
