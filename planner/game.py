@@ -26,7 +26,9 @@ F_loc (at the end of each chosen action, times its duration) rewards being at th
 preferred range and facing the opponent and penalises overlap; F_fight credits the attacker
 with each strike's expected damage and the defender with the damage its defense avoids;
 F_control charges each action its duration and how often the label was used. Leaves score
-``f = S_A - S_B`` summed over the route; A maximises it, B minimises it.
+``f = S_A - S_B`` summed over the route; A maximises it, B minimises it. A line ends at the
+first decision at or past the decider's horizon; a strike still in the air then adds its
+expected effect (``horizon_strikes`` "expected") or nothing ("ignore").
 
 Pruning (moves whose immediate effect is poor never enter the tree): ending an action with the
 back to the opponent, bodies closer than ``min_separation_m``, and ignoring an incoming strike
