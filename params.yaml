@@ -220,6 +220,10 @@ planner:
   # over landing and missing; outside it, the threshold).
   landing_model: threshold
   chance_band: [0.1, 0.9]
+  # A strike launched but not landed when a line of the search reaches the horizon:
+  # expected (the leaf counts what resolving it would: its expected damage, what the
+  # victim's defense as it stands avoids) or ignore (it counted for nothing).
+  horizon_strikes: expected
   reach_m: {l_hand: 0.66, r_hand: 0.66, l_foot: 0.82, r_foot: 0.82}   # pelvis to pelvis
   reach_soft_m: 0.12       # the chance of landing falls to 0 this far beyond reach
   range_sd_m: 0.2          # F_loc: width of the preferred-range bump
@@ -240,8 +244,9 @@ planner:
   # bounds the compiled engine's transposition tables (two of them, 56 bytes an entry). hints:
   # each decision tries first the moves the previous decision found best (the trees overlap;
   # the same bouts with fewer nodes). 100,000 nodes: a long decision at [12, 8, 4, 2] took up
-  # to 13,600 on the default tables but ran out of 20,000 on small ones (an incomplete search
-  # falls back to the first legal move).
+  # to 13,600 on the default tables but ran out of 20,000 on small ones. A search that runs
+  # out answers with the deepest iterative-deepening search that fits in a budget of its own
+  # (it fell back to the first legal move before).
   budget: {nodes: 100000, seconds: 0, deepen: false, table_entries: 262144, hints: true}
   # A style: horizon (s), preferred range (m, pelvis to pelvis), the objective's weights, and
   # beam: the moves kept at each decision ahead after pruning (best immediate effect first;

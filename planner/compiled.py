@@ -93,6 +93,7 @@ class CompiledPlanner:
         ctl = np.array([state.t + self.model.styles[side].horizon_s, side,
                         t0 + budget_s if math.isfinite(budget_s) and budget_s > 0 else math.inf,
                         sum(state.a.usage) + sum(state.b.usage)], dtype=float)
+        self.packed.rules[kernel.R_HORIZON_END] = ctl[kernel.CTL_HORIZON_END]
         ctr = self._ctr
         gen = ctr[kernel.N_GEN] + 1
         ctr[:] = 0
@@ -108,6 +109,9 @@ class CompiledPlanner:
         done = kernel.deepen(self._w, self._g, table, previous, ctl, ctr, self._frames, out,
                              _MAX_DEPTH, deepening)
         seconds_used = time.perf_counter() - t0
+        if not done and not deepening:  # as the reference: the deepest search that fits
+            return self.run(state, search=search, deepening=True, use_table=use_table,
+                            nodes=nodes, seconds=seconds, hints=hints)  # hinted by this one
         if not done:  # not even depth 1 fitted: the first legal move, as the reference
             kernel.first_move(self._w, self._g, ctl)
             return Outcome(state.score, self._label(side, 0), 0, 0, 0, 0, False, seconds_used)

@@ -62,6 +62,14 @@ class Planner:
                 result = searcher.best(state, budget)
             else:
                 result = searcher.once(state, _MAX_DEPTH, budget)
+                if result.stats.nodes == 0:
+                    # The one search ran out of nodes: rather than the first legal move, the
+                    # deepest search that fits in a budget of its own (a shorter look ahead),
+                    # hinted by what the one search found (as the compiled engine's retry).
+                    searcher = Searcher(game, order=game.order,
+                                        hints=searcher.bests if self.rules.hints else None,
+                                        ident=_label)
+                    result = searcher.best(state, budget)
             self._hints = searcher.bests
         move = result.move
         if move is None:  # cannot happen while the horizon lies ahead; say so if it does

@@ -26,7 +26,9 @@ F_loc (at the end of each chosen action, times its duration) rewards being at th
 preferred range and facing the opponent and penalises overlap; F_fight credits the attacker
 with each strike's expected damage and the defender with the damage its defense avoids;
 F_control charges each action its duration and how often the label was used. Leaves score
-``f = S_A - S_B`` summed over the route; A maximises it, B minimises it.
+``f = S_A - S_B`` summed over the route; A maximises it, B minimises it. A line ends at the
+first decision at or past the decider's horizon; a strike still in the air then adds its
+expected effect (``horizon_strikes`` "expected") or nothing ("ignore").
 
 Pruning (moves whose immediate effect is poor never enter the tree): ending an action with the
 back to the opponent, bodies closer than ``min_separation_m``, and ignoring an incoming strike
@@ -286,6 +288,11 @@ class BoutGame:
         # node of the search (land or miss, weighted by the chance); outside it, the threshold.
         # The world (planner.bout) draws every outcome instead: no chance nodes there.
         self.band = rules.chance_band if rules.landing_model == "chance" else None
+        # horizon_strikes "expected": a line that reaches the horizon with a strike launched
+        # but not yet landed is worth what resolving it would add (its expected damage and
+        # what the victim's defense, as it stands, avoids); ignoring it made a strike late in
+        # the line pure cost, and an opponent's pure free. The world resolves every strike.
+        self.settle = rules.horizon_strikes == "expected"
 
     def _choices_table(self, side: int) -> dict[int, _Choices]:
         out = {}
@@ -556,11 +563,27 @@ class BoutGame:
         while True:
             pending = self._pending(state)
             if pending is None:
-                return state
+                return self._settled(state) if self.settle else state
             side, ti, p = pending
             if self.band is not None and self.band[0] < p < self.band[1]:
                 return state
             state = self._resolve(state, side, ti)
+
+    def _settled(self, state: State) -> State:
+        """``state`` with the expected effect of the strikes still in flight added to its
+        score if it ends the line (the horizon reached); otherwise ``state`` itself."""
+        if state.t < self.horizon_end - 1e-9:
+            return state
+        score = state.score
+        for side in (0, 1):
+            attacker = state[side]
+            if attacker.impact < INF:
+                kind = self.kinds[side][attacker.label]
+                p, geom = self._chance(attacker, state[1 - side], kind, attacker.impact)
+                gain_att = self.styles[side].wf * p * kind.damage
+                gain_def = self.styles[1 - side].wf * (geom - p) * kind.damage
+                score = score + (1.0 if side == 0 else -1.0) * (gain_att - gain_def)
+        return state._replace(score=score)
 
     def _pending(self, state: State) -> tuple[int, float, float] | None:
         """(attacker side, impact time, chance) of the strike due before the next decision."""

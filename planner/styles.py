@@ -63,6 +63,9 @@ class Rules:
     chance_band: tuple[float, float]
     deepen: bool = True  # iterative deepening under the node budget (always under a time limit)
     hints: bool = True  # a bout's decisions try the previous decision's best moves first
+    # A strike launched but not resolved when a line reaches the horizon: "expected" (its
+    # expected effect is added to the leaf, as resolving it would) or "ignore".
+    horizon_strikes: str = "ignore"
 
 
 _STYLE_FIELDS = ("horizon_s", "range_m", "wl", "wf", "wc")  # and beam
@@ -78,6 +81,7 @@ def _number(where: str, value: Any, *, positive: bool = False) -> float:
 
 OPPONENT_MODELS = ("own", "theirs")
 LANDING_MODELS = ("threshold", "chance")
+HORIZON_STRIKES = ("expected", "ignore")
 
 
 def _band(value: Any) -> tuple[float, float]:
@@ -181,4 +185,6 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
         chance_band=_band(cfg.get("chance_band", [0.0, 1.0])),
         deepen=_flag("planner.budget.deepen", budget.get("deepen", True)),
         hints=_flag("planner.budget.hints", budget.get("hints", True)),
+        horizon_strikes=_choice("planner.horizon_strikes", cfg.get("horizon_strikes", "ignore"),
+                                HORIZON_STRIKES),
     )

@@ -45,7 +45,7 @@ def lib(data):
 def states(lib):
     """Decision states of a real bout (long against short, strikes drawn)."""
     styles = (style(CFG, "long"), style(CFG, "short"))
-    return run_bout(lib, styles, RULES, 8.0, 11, start_distance=1.1,
+    return run_bout(lib, styles, RULES, 12.0, 11, start_distance=1.1,
                     engine="reference").states
 
 
@@ -90,7 +90,7 @@ def test_chance_nodes_give_the_same_expected_values_in_both_engines(lib, states,
     game, fast = BoutGame(lib, (st, st), rules), CompiledPlanner(lib, (st, st), rules)
     threshold = CompiledPlanner(lib, (st, st), RULES)
     differs = 0
-    for s in states[:6] + answers[:2]:
+    for s in states[:12] + answers[:3]:
         game.for_decision(s)
         want, mm = Searcher(game, order=game.order).search(s, 64), minimax(game, s, 64)
         assert want.value == pytest.approx(mm.value, abs=1e-9)  # alpha-beta over chance nodes
@@ -108,7 +108,7 @@ def test_decisions_under_the_budget_match_the_reference_exactly(lib, states, ans
     ref, fast = Planner(lib, styles, RULES), make_planner(lib, styles, RULES)
     tight = dataclasses.replace(RULES, budget_nodes=150)  # runs out: the deepest completed
     ref_t, fast_t = Planner(lib, styles, tight), CompiledPlanner(lib, styles, tight)
-    once = dataclasses.replace(RULES, deepen=False, budget_nodes=150)  # one search, or none
+    once = dataclasses.replace(RULES, deepen=False, budget_nodes=150)  # one search, or deepening
     ref_o, fast_o = Planner(lib, styles, once), CompiledPlanner(lib, styles, once)
     for s in states[:10] + answers[:3]:
         for r, f in ((ref, fast), (ref_t, fast_t), (ref_o, fast_o)):
@@ -117,8 +117,10 @@ def test_decisions_under_the_budget_match_the_reference_exactly(lib, states, ans
             assert (d1.nodes, d1.cutoffs, d1.table_hits, d1.depth, d1.complete) == (
                 d2.nodes, d2.cutoffs, d2.table_hits, d2.depth, d2.complete)
     assert not all(fast_t.decide(s)[1].complete for s in states[:10])
-    outcomes = {fast_o.decide(s)[1].nodes == 0 for s in states[:10]}
-    assert outcomes == {True, False}  # some searches fit in 150 nodes, some do not
+    once_decisions = [fast_o.decide(s)[1] for s in states[:10]]
+    assert {d.complete for d in once_decisions} == {True, False}  # some fit in 150 nodes
+    # One that ran out answers with the deepest search that fits, not the first legal move.
+    assert all(d.nodes > 0 and d.depth >= 1 for d in once_decisions)
 
 
 def test_a_tiny_table_changes_the_cost_not_the_answer(lib, states):
