@@ -52,7 +52,15 @@ cluster:
   # that label over its best one's): the review list then needs about a third fewer segments
   # (README "Annotation effort"), but fewer propagated defenses pass interactions'
   # min_defense_confidence, so fewer attack/defense pairs are found. Off by default.
-  suggest: {seed: 1414, takes: 2, seconds: 90, fps: 60, trees: 200, committee: false}
+  # prior: propagated labels are weighed by the forest's probabilities (plus a uniform share)
+  # to this power: the seed labels fit the repertoire's eye to the capture (0: off; README
+  # "Quality, measured": with 1.0 the worst label accuracy with 1 label per class rises most).
+  suggest: {seed: 1414, takes: 2, seconds: 90, fps: 60, trees: 200, committee: false, prior: 1.0}
+  # opponent (off): no defense and no reaction where no segment a first reading calls an
+  # attack of the opponent's comes within answer_s (a defense answers an attack, a reaction
+  # follows a landed strike). True of the generator's truth, but the first reading misses
+  # attacks and their answers go with them: it lowered the pairs found (README).
+  evidence: {opponent: false, answer_s: 0.2}
 
 interactions:
   window: {before_s: 0.1, after_s: 0.15}   # a defense must start in [attack start - before, impact + after]

@@ -7,6 +7,7 @@ truth with ``pipeline.metrics``. Reports every cell, the mean and the worst case
 
     python -m bench.quality_grid                      # the full grid, into bench/quality_grid.json
     QUALITY_SEEDS=31164 QUALITY_MINUTES=3 QUALITY_FPS=60 python -m bench.quality_grid
+    QUALITY_SEEDS=763153,127998 QUALITY_OUT=/tmp/fresh.json python -m bench.quality_grid
 """
 
 from __future__ import annotations
@@ -130,7 +131,8 @@ def main() -> None:
     cfg = load_config(ROOT / "params.yaml")
     result = quality_grid(cfg, _ints("QUALITY_SEEDS", SEEDS), _ints("QUALITY_MINUTES", MINUTES),
                           _ints("QUALITY_FPS", FPS))
-    OUT.write_text(json.dumps(result, indent=2) + "\n")
+    out = Path(os.environ.get("QUALITY_OUT", OUT))
+    out.write_text(json.dumps(result, indent=2) + "\n")
     table = Table(title="quality grid: mean and worst case")
     for col in ("figure", "mean", "worst", "goal", "met"):
         table.add_column(col)
@@ -140,7 +142,7 @@ def main() -> None:
                       f"{'>=' if goal and goal[0] == 'min' else '<='} {goal[1]}" if goal else "",
                       str(result["goals_met"].get(k, "")))
     Console().print(table)
-    print(f"written to {OUT}")
+    print(f"written to {out}")
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from pipeline.clustering import ActionClusterer, propagate_labels
+from pipeline.clustering import ActionClusterer, label_distribution, labels_of
 from pipeline.config import ClusterConfig, SegmentConfig, Taxon, as_section, as_taxonomy
 from pipeline.descriptors import descriptors, segment_geometry
 from pipeline.label_store import MAX_TIME_S, LabelStoreWarning
@@ -27,7 +27,13 @@ from pipeline.segmentation import (
     segments_from_boundaries,
     strike_frames,
 )
-from pipeline.suggest import LabelSuggester, best_of, segment_strike_limbs
+from pipeline.suggest import (
+    LabelSuggester,
+    answered,
+    best_of,
+    segment_strike_limbs,
+    unanswered,
+)
 
 
 def human_edits(labels: pd.DataFrame, take_id: str, fighter: str, fps: float) -> HumanEdit:
@@ -80,6 +86,18 @@ def _seed_rows(segs: pd.DataFrame, labels: pd.DataFrame, fps: float) -> dict[int
     return out
 
 
+def _answers_only(proba: np.ndarray, classes: Any, table: pd.DataFrame,
+                  taxa: Mapping[str, Taxon], cfg: ClusterConfig,
+                  seeds: Mapping[int, str] | None = None) -> np.ndarray:
+    """``proba`` after a first reading: where no segment the first reading (annotators'
+    labels win) calls an attack of the opponent's comes within ``evidence.answer_s``, no
+    defense and no reaction (``suggest.unanswered``)."""
+    labels, _ = labels_of(classes, proba, dict(seeds or {}))
+    attack = np.array([taxa[n].category == "attack" if n in taxa else False for n in labels])
+    near = answered(table, attack, cfg.evidence.answer_s)
+    return unanswered(proba, classes, taxa, near)
+
+
 def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFrame],
                   segments: pd.DataFrame, labels: pd.DataFrame,
                   cfg: ClusterConfig | Mapping[str, Any],
@@ -119,6 +137,8 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
     sure = np.zeros(len(table))
     if suggester is not None:
         opinion = suggester.proba(X, strike_limbs or None, taxa)
+        if cfg.evidence.opponent:
+            opinion = _answers_only(opinion, suggester.classes_, table, taxa, cfg)
         suggested, sure = best_of(opinion, suggester.classes_)
     named = list(table["seed_label"].where(table["seed_label"].notna(), None))
     if suggester is not None and not any(v is not None for v in named):
@@ -132,10 +152,20 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
         table["cluster_id"] = clusterer.labels_.astype(np.int32)
         embedded = clusterer.embed(X)
     seeds = {i: str(s) for i, s in enumerate(table["seed_label"]) if pd.notna(s)}
-    labels_out, confidence = propagate_labels(embedded, seeds,
-                                              n_neighbors=cfg.n_neighbors,
-                                              method=cfg.propagation, alpha=cfg.alpha,
-                                              clusters=table["cluster_id"].to_numpy())
+    labels_out: list[str | None] = [None] * len(table)
+    confidence = np.zeros(len(table))
+    if seeds:
+        seeded, proba = label_distribution(embedded, seeds, n_neighbors=cfg.n_neighbors,
+                                            method=cfg.propagation, alpha=cfg.alpha,
+                                            clusters=table["cluster_id"].to_numpy())
+        if suggester is not None and cfg.suggest.prior > 0:
+            # The repertoire's eye as a prior: a few labels per class fit it to this capture.
+            proba = proba * suggester.prior(opinion, seeded, cfg.suggest.prior)
+        total = proba.sum(axis=1, keepdims=True)
+        proba = np.divide(proba, total, out=np.zeros_like(proba), where=total > 0)
+        if cfg.evidence.opponent:
+            proba = _answers_only(proba, seeded, table, taxa, cfg, seeds)
+        labels_out, confidence = labels_of(seeded, proba, seeds)
     if suggester is not None and seeds and cfg.suggest.committee:
         # Two labellers' doubt: a propagated label the suggester would not give is less sure
         # (the review list, least confident first, puts it before the others).

@@ -143,6 +143,31 @@ def propagate_labels(embedded: np.ndarray, seeds: dict[int, str], *, n_neighbors
     n = embedded.shape[0]
     if not seeds:
         return [None] * n, np.zeros(n)
+    classes, proba = label_distribution(embedded, seeds, n_neighbors=n_neighbors,
+                                        method=method, alpha=alpha, clusters=clusters)
+    return labels_of(classes, proba, seeds)
+
+
+def labels_of(classes: Sequence[str], proba: np.ndarray, seeds: dict[int, str]
+              ) -> tuple[list[str | None], np.ndarray]:
+    """Every row's most probable class and its probability; the rows in ``seeds`` keep their
+    label with confidence 1."""
+    n = proba.shape[0]
+    best = proba.argmax(axis=1)
+    labels: list[str | None] = [str(classes[i]) for i in best]
+    confidence = proba[np.arange(n), best].astype(np.float64)
+    for r, lab in seeds.items():
+        labels[r] = lab
+        confidence[r] = 1.0
+    return labels, confidence
+
+
+def label_distribution(embedded: np.ndarray, seeds: dict[int, str], *, n_neighbors: int = 3,
+                       method: str = "knn", alpha: float = 0.2,
+                       clusters: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(classes, proba): the labelled classes (sorted) and every row's distribution over them,
+    spread from the rows in ``seeds`` (see ``propagate_labels``; ``seeds`` not empty)."""
+    n = embedded.shape[0]
     rows = np.array(sorted(seeds))
     names = [seeds[r] for r in rows]
     if method == "spreading":
@@ -175,14 +200,7 @@ def propagate_labels(embedded: np.ndarray, seeds: dict[int, str], *, n_neighbors
         knn = KNeighborsClassifier(n_neighbors=k, weights="distance").fit(embedded[rows], names)
         proba = knn.predict_proba(embedded)
         classes = knn.classes_
-    proba = np.nan_to_num(proba)
-    best = proba.argmax(axis=1)
-    labels: list[str | None] = [str(classes[i]) for i in best]
-    confidence = proba[np.arange(n), best]
-    for r in rows:
-        labels[r] = seeds[r]
-        confidence[r] = 1.0
-    return labels, confidence
+    return np.asarray(classes), np.nan_to_num(proba)
 
 
 def hungarian_accuracy(true: Sequence[str], pred: Sequence[int | str]) -> float:

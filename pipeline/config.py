@@ -108,6 +108,13 @@ class SuggestConfig:
     fps: float = bounds(gt=0)
     trees: int = bounds(ge=1)
     committee: bool
+    prior: float = bounds(ge=0)         # the suggester's weight in propagated labels (0: none)
+
+
+@dataclass(frozen=True)
+class LabelEvidence:
+    opponent: bool                      # no defense or reaction where no opponent's strike lands
+    answer_s: float = bounds(ge=0)      # an opponent's impact this close to a segment reaches it
 
 
 @dataclass(frozen=True)
@@ -126,6 +133,7 @@ class ClusterConfig:
     alpha: float = bounds(gt=0, lt=1)
     unknown_category: Category
     suggest: SuggestConfig
+    evidence: LabelEvidence
 
 
 @dataclass(frozen=True)

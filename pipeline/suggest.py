@@ -69,6 +69,16 @@ class LabelSuggester(BaseEstimator, ClassifierMixin):
         """(label, confidence) for every row of ``X`` (see ``proba``)."""
         return best_of(self.proba(X, strike_limbs, taxonomy), self.classes_)
 
+    def prior(self, proba: np.ndarray, classes: Sequence[str], weight: float) -> np.ndarray:
+        """Per row, a factor for each of ``classes`` (the labelled classes): the suggester's
+        probability of it (``proba``, columns ``classes_``) plus a uniform share, to the power
+        ``weight``; a class the suggester does not know gets the uniform share alone."""
+        index = {c: i for i, c in enumerate(self.classes_)}
+        floor = 1.0 / max(len(self.classes_), 1)
+        cols = np.array([index.get(str(c), -1) for c in classes])
+        known = np.where(cols >= 0, proba[:, np.maximum(cols, 0)], 0.0)
+        return (known + floor) ** float(weight)
+
     def agreement(self, proba: np.ndarray, labels: Sequence[str | None]) -> np.ndarray:
         """Per row, how far the suggester goes along with ``labels``: its probability of
         that label over its best one's (1 where it agrees or does not know the label)."""
@@ -88,14 +98,38 @@ def best_of(proba: np.ndarray, classes: Sequence[str]) -> tuple[list[str], np.nd
 def constrained(proba: np.ndarray, classes: Sequence[str], strike_limbs: Sequence[str | None],
                 taxonomy: Mapping[str, Taxon]) -> np.ndarray:
     """``proba`` with every class the strike evidence rules out set to 0, renormalised (a row
-    the evidence leaves no class keeps its probabilities)."""
+    the evidence leaves no class keeps its probabilities): a row holding a strike is an
+    attack of that limb, one holding none no attack."""
+    category, limb = _kinds(classes, taxonomy)
+    keep = np.array([(category == "attack") & (limb == hit) if hit else category != "attack"
+                     for hit in strike_limbs]).reshape(len(strike_limbs), len(classes))
+    return _kept(proba, keep)
+
+
+def unanswered(proba: np.ndarray, classes: Sequence[str], taxonomy: Mapping[str, Taxon],
+               answering: Sequence[bool]) -> np.ndarray:
+    """``proba`` with defenses and reactions set to 0 (renormalised, as ``constrained``) in
+    every row that no attack of the opponent's comes near (``answering`` False): a defense
+    answers an attack, a reaction follows a landed one."""
+    category, _ = _kinds(classes, taxonomy)
+    answer = np.isin(category, ("defense", "reaction"))
+    keep = np.array([np.ones_like(answer) if a else ~answer for a in answering])
+    return _kept(proba, keep.reshape(len(answering), len(classes)))
+
+
+def _kinds(classes: Sequence[str], taxonomy: Mapping[str, Taxon]) -> tuple[np.ndarray, np.ndarray]:
     category = np.array([taxonomy[c].category if c in taxonomy else "" for c in classes])
     limb = np.array([(taxonomy[c].limb or "") if c in taxonomy else "" for c in classes])
-    out = proba.copy()
-    for i, hit in enumerate(strike_limbs):
-        keep = (category == "attack") & (limb == hit) if hit else category != "attack"
-        if keep.any() and proba[i, keep].sum() > 0:
-            out[i] = np.where(keep, proba[i], 0.0) / proba[i, keep].sum()
+    return category, limb
+
+
+def _kept(proba: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """Rows of ``proba`` restricted to ``keep`` and renormalised; a row whose kept classes
+    have no probability keeps all of it."""
+    mass = np.where(keep, proba, 0.0).sum(axis=1)
+    ok = keep.any(axis=1) & (mass > 0)
+    out = proba.astype(np.float64, copy=True)
+    out[ok] = np.where(keep[ok], proba[ok], 0.0) / mass[ok, None]
     return out
 
 
@@ -106,6 +140,21 @@ def segment_strike_limbs(features: pd.DataFrame, segments: pd.DataFrame, fps: fl
     out: list[str | None] = []
     for a, b in zip(segments["start_frame"], segments["end_frame"], strict=True):
         out.append(next((limb for f, limb in hits if a <= f < b), None))
+    return out
+
+
+def answered(segments: pd.DataFrame, attack: np.ndarray, answer_s: float) -> np.ndarray:
+    """Per segment (both fighters of every take: take_id, fighter, start_t, end_t), whether
+    one of the opponent's segments flagged in ``attack`` comes within ``answer_s`` of it."""
+    out = np.zeros(len(segments), dtype=bool)
+    start, end = segments["start_t"].to_numpy(), segments["end_t"].to_numpy()
+    for _, rows in segments.groupby("take_id", sort=False).indices.items():
+        fighter = segments["fighter"].to_numpy()[rows]
+        for f in np.unique(fighter):
+            mine, theirs = rows[fighter == f], rows[(fighter != f) & attack[rows]]
+            if len(theirs):
+                out[mine] = ((start[theirs][None] < end[mine][:, None] + answer_s)
+                             & (end[theirs][None] > start[mine][:, None] - answer_s)).any(axis=1)
     return out
 
 
