@@ -12,6 +12,7 @@ truth with ``pipeline.metrics``. Reports every cell, the mean and the worst case
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import tempfile
@@ -52,7 +53,7 @@ def score_world(cfg: Config, world: SyntheticWorld, suggester: LabelSuggester | 
     with 1 and 3 per class, and the attack/answer pairing with 3 per class."""
     fps = float(np.median(list(world.fps.values())))
     out: dict[str, Any] = {}
-    acts_3 = None
+    acts_3 = segs_3 = subset_3 = None
     for k in (0, 1, 3):
         subset = first_per_label(world.seed_labels, k)
         segs = segment_all(world.features, world.fps, subset, cfg.segment)
@@ -71,13 +72,22 @@ def score_world(cfg: Config, world: SyntheticWorld, suggester: LabelSuggester | 
             out[f"label_accuracy_{k}"] = e["label_accuracy"]
             out[f"hungarian_{k}"] = e["hungarian_accuracy"]
         if k == 3:
-            acts_3 = acts
+            acts_3, segs_3, subset_3 = acts, segs, subset
     parts = [take_responses(a, world.frames[t], cfg.interactions)
              for t, a in acts_3.groupby("take_id", sort=True)]
     q = interaction_quality(pd.concat(parts, ignore_index=True), world.truth_responses)
     out["pairs_found"] = q["pairs_found_share"]
     out["defense_named_right"] = q["defense_named_right_share"]
     out["median_delay_error_s"] = q["median_delay_error_s"]
+    # The committee changes confidences only, so only what interactions keep: its pairs.
+    committee = dataclasses.replace(cfg.cluster, suggest=dataclasses.replace(
+        cfg.cluster.suggest, committee=True))
+    acts_c = build_actions(world.features, world.frames, segs_3, subset_3, committee,
+                           cfg.taxonomy, world.fps, suggester)
+    parts = [take_responses(a, world.frames[t], cfg.interactions)
+             for t, a in acts_c.groupby("take_id", sort=True)]
+    out["pairs_found_committee"] = interaction_quality(pd.concat(parts, ignore_index=True),
+                                                       world.truth_responses)["pairs_found_share"]
     return out
 
 
