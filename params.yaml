@@ -50,13 +50,13 @@ cluster:
   # numbers are the synth section's), so own captures with synth off get them too; 4 takes
   # of 90 s (2 before: Hungarian accuracy with no labels, worst case, README "Quality").
   # committee: a propagated label the forest disputes loses confidence (its probability of
-  # that label over its best one's): the review list then needs about a third fewer segments
-  # (README "Annotation effort"), but fewer propagated defenses pass interactions'
-  # min_defense_confidence, so fewer attack/defense pairs are found. Off by default.
+  # that label over its best one's): the review list then needs at most half of random's
+  # segments on every seed measured (README "Annotation effort"), at the cost of a few
+  # propagated defenses that no longer pass interactions' min_defense_confidence (pairs).
   # prior: propagated labels are weighed by the forest's probabilities (plus a uniform share)
   # to this power: the seed labels fit the repertoire's eye to the capture (0: off; README
   # "Quality, measured": with 1.0 the worst label accuracy with 1 label per class rises most).
-  suggest: {seed: 1414, takes: 4, seconds: 90, fps: 60, trees: 200, committee: false, prior: 1.0}
+  suggest: {seed: 1414, takes: 4, seconds: 90, fps: 60, trees: 200, committee: true, prior: 1.0}
   # opponent (off): no defense and no reaction where no segment a first reading calls an
   # attack of the opponent's comes within answer_s (a defense answers an attack, a reaction
   # follows a landed strike). True of the generator's truth, but the first reading misses

@@ -97,8 +97,8 @@ def with_committee(cfg: Config, on: bool) -> Config:
     return dataclasses.replace(cfg, cluster=dataclasses.replace(cfg.cluster, suggest=suggest))
 
 
-# The orders compared: the review list as params.yaml has it, the review list with the
-# suggester's committee doubt, and random.
+# The orders compared: the review list without and with the suggester's committee doubt
+# (cluster.suggest.committee, on by default), and random.
 ORDERS = {"least_confident": ("least_confident", False),
           "least_confident_committee": ("least_confident", True), "random": ("random", False)}
 

@@ -148,7 +148,7 @@ def propagate_labels(embedded: np.ndarray, seeds: dict[int, str], *, n_neighbors
     return labels_of(classes, proba, seeds)
 
 
-def labels_of(classes: Sequence[str], proba: np.ndarray, seeds: dict[int, str]
+def labels_of(classes: Sequence[str] | np.ndarray, proba: np.ndarray, seeds: dict[int, str]
               ) -> tuple[list[str | None], np.ndarray]:
     """Every row's most probable class and its probability; the rows in ``seeds`` keep their
     label with confidence 1."""

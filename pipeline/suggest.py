@@ -69,7 +69,8 @@ class LabelSuggester(BaseEstimator, ClassifierMixin):
         """(label, confidence) for every row of ``X`` (see ``proba``)."""
         return best_of(self.proba(X, strike_limbs, taxonomy), self.classes_)
 
-    def prior(self, proba: np.ndarray, classes: Sequence[str], weight: float) -> np.ndarray:
+    def prior(self, proba: np.ndarray, classes: Sequence[str] | np.ndarray, weight: float
+              ) -> np.ndarray:
         """Per row, a factor for each of ``classes`` (the labelled classes): the suggester's
         probability of it (``proba``, columns ``classes_``) plus a uniform share, to the power
         ``weight``; a class the suggester does not know gets the uniform share alone."""
