@@ -43,7 +43,9 @@ def test_a_first_run_suggests_labels_and_finds_attacks(project):
     assert (acts["label_source"] == "suggested").all()  # nothing labelled: all suggestions
     kicks = acts[(acts["fighter"] == "A") & (acts["category"] == "attack")]
     assert (kicks["limb"] == "r_foot").any()  # fighter A is the kicking file
-    assert {"attack", "idle"} <= set(acts["category"])
+    # What issue #14 asks of a first run: attacks, defenses and transitions to confirm (the
+    # 4-take repertoire's forest names these files' pauses transitions, not guards).
+    assert {"attack", "defense", "transition"} <= set(acts["category"])
     responses = pd.read_parquet(repo / "data" / "curated" / "responses.parquet")
     assert len(responses) > 0  # interactions now finds attacks to pair
     metrics = json.loads((repo / "data" / "curated" / "metrics.json").read_text())
