@@ -233,6 +233,11 @@ planner:
   # expected (the leaf counts what resolving it would: its expected damage, what the
   # victim's defense as it stands avoids) or ignore (it counted for nothing).
   horizon_strikes: expected
+  # What happens t seconds after a decision counts 0.5 ** (t / half_life_s) in its search (0:
+  # all in full). The world draws outcomes and the opponent searches its own way, so a long
+  # line's far end is its least sure part; counted in full, it drowned what a longer horizon
+  # sees (README "Foresight, measured": the horizon curve with and without).
+  half_life_s: 0.5
   reach_m: {l_hand: 0.66, r_hand: 0.66, l_foot: 0.82, r_foot: 0.82}   # pelvis to pelvis
   reach_soft_m: 0.12       # the chance of landing falls to 0 this far beyond reach
   range_sd_m: 0.2          # F_loc: width of the preferred-range bump

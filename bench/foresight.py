@@ -2,7 +2,7 @@
 
 The figures of README "Foresight, measured" (issue #17): a matchup of two styles (a style may
 be another with its horizon changed, ``--horizon``) played ``--bouts`` times with the
-experiments' seeds and sides, optionally with planner keys overridden (``--set
+experiments' seeds, sides and performers, optionally with planner keys overridden (``--set
 horizon_strikes=ignore``, ``--set landing_model=chance``, ``--set budget.nodes=400000``), and
 what decides the claims: the first style's out-hit share, hits, defenses, counters, attacks,
 and the decisions whose search ran out of nodes (those fall back to the first legal move).
@@ -23,7 +23,7 @@ import numpy as np
 import yaml
 
 from pipeline.executor import map_jobs
-from planner.bouts import BoutSpec, play
+from planner.bouts import BoutSpec, alternation, play
 from planner.verdicts import wilson
 
 Job = tuple[BoutSpec, str, dict[str, Any], str]
@@ -64,11 +64,11 @@ def probe(curated: Path, params: dict[str, Any], first: str, second: str, bouts:
     ex = params["experiments"]
     jobs_list: list[Job] = []
     for k in range(bouts):
-        side = "A" if k % 2 == 0 else "B"
+        side, performers = alternation(k)
         a, b = (name, second) if side == "A" else (second, name)
         jobs_list.append((BoutSpec(f"probe_{k:02d}", a, b, float(ex["seconds"]),
-                                   int(ex["seed"]) + k), str(Path(curated).resolve()), cfg,
-                          side))
+                                   int(ex["seed"]) + k, performers),
+                          str(Path(curated).resolve()), cfg, side))
     res = map_jobs(_one, jobs_list, jobs=jobs, names=[j[0].bout_id for j in jobs_list])
     h = np.array([r["hits"] for r in res], dtype=float)
     out: dict[str, Any] = {"first": name, "second": second, "bouts": bouts,

@@ -266,6 +266,7 @@ class PlannerConfig:
     opponent_model: Literal["own", "theirs"]
     landing_model: Literal["threshold", "chance"]
     horizon_strikes: Literal["expected", "ignore"]
+    half_life_s: float = bounds(ge=0, le=60)
     chance_band: tuple[float, float] = bounds(ge=0, le=1)
     reach_m: dict[Limb, float] = bounds(gt=0)
     reach_soft_m: float = bounds(gt=0)

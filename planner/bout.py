@@ -53,6 +53,9 @@ class Bout:
     final: State
     track: np.ndarray  # (T, 7): t, A x z yaw, B x z yaw sampled at 30 Hz
     states: list[State] = field(default_factory=list)  # the state at each decision
+    # Whose actions (the curated tables' fighter) sides A and B play: their clips, durations
+    # and timings. Swapping them is how the experiments alternate the performers.
+    performers: tuple[str, str] = SIDES
     summary: dict[str, Any] = field(default_factory=dict)
     feet: dict[str, Any] = field(default_factory=dict)  # per fighter, set by the export
 
@@ -98,16 +101,18 @@ class _World(BoutGame):
 def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
              seconds: float, seed: int, *, search: str = "alphabeta",
              bout_id: str = "bout", start_distance: float | None = None,
-             engine: str = "compiled",
+             engine: str = "compiled", performers: tuple[str, str] = SIDES,
              progress: Callable[[float], None] | None = None) -> Bout:
     """Plan a ``seconds``-long bout between ``styles`` (A's, B's) with the bout's ``seed``;
-    either ``engine`` (planner.decide.ENGINES) plans the same bout; ``progress`` gets the bout
-    time reached after every decision."""
+    sides A and B play ``performers``' actions (the curated tables' fighters); either
+    ``engine`` (planner.decide.ENGINES) plans the same bout; ``progress`` gets the bout time
+    reached after every decision."""
     if not seconds > 0:
         raise ValueError(f"a bout needs seconds > 0, got {seconds!r}")
+    performers = (str(performers[0]), str(performers[1]))
     rng = np.random.default_rng(seed)
-    world = _World(library, styles, rules, rng=rng)
-    planner = make_planner(library, styles, rules, search, engine)
+    world = _World(library, styles, rules, performers, rng=rng)
+    planner = make_planner(library, styles, rules, search, engine, performers)
     distance = float(rng.uniform(1.0, 1.4)) if start_distance is None else start_distance
     state = world.start(distance)
     steps: dict[int, list[Step]] = {0: [], 1: []}
@@ -148,7 +153,7 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
         s.end_t = min(s.end_t, seconds)
     track = _track(steps, seconds)
     bout = Bout(bout_id, seed, (styles[0].name, styles[1].name), seconds, all_steps, decisions,
-                state, track, states)
+                state, track, states, performers=performers)
     bout.summary = _summary(bout)
     return bout
 
@@ -195,6 +200,7 @@ def _summary(bout: Bout) -> dict[str, Any]:
     return {
         "bout_id": bout.bout_id, "seed": bout.seed, "styles": dict(zip(SIDES, bout.styles,
                                                                      strict=True)),
+        "performers": dict(zip(SIDES, bout.performers, strict=True)),
         "seconds": bout.seconds, "hits": hits, "defenses": defenses, "counters": counters,
         "answer_decisions": answers,
         "attacks": {f: sum(1 for s in bout.steps if s.fighter == f and s.category == "attack")

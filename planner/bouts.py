@@ -32,6 +32,7 @@ class BoutSpec:
     b: str
     seconds: float
     seed: int
+    performers: tuple[str, str] = ("A", "B")  # whose actions sides A and B play
 
 
 def write_bout(bout: Bout, out: Path, raw: Path, curated: Path, blend_s: float,
@@ -46,7 +47,8 @@ def write_bout(bout: Bout, out: Path, raw: Path, curated: Path, blend_s: float,
     src = {f: iter(clips[f]) for f in clips}
     rows = [next(src[f]) for f in table["fighter"]]
     table["source_take"] = [r[0] for r in rows]
-    table["source_fighter"] = table["fighter"]
+    table["source_fighter"] = table["fighter"].map(dict(zip("AB", bout.performers,
+                                                              strict=True)))
     table["source_segment"] = [r[1] for r in rows]
     write_table(table_from_frame(table, BOUT_SCHEMA), out / "bout.parquet")
     write_json(bout.summary, out / "summary.json")
@@ -136,7 +138,7 @@ def play(spec: BoutSpec, curated: Path, cfg: Mapping[str, Any], search: str = "a
     rules: Rules = load_rules(cfg)
     return run_bout(lib, (style(cfg, spec.a), style(cfg, spec.b)), rules, spec.seconds,
                     spec.seed, search=search, bout_id=spec.bout_id, engine=engine,
-                    progress=progress)
+                    performers=spec.performers, progress=progress)
 
 
 def bout_specs(params: Mapping[str, Any]) -> list[BoutSpec]:
@@ -193,7 +195,7 @@ def _one(job: Job) -> dict[str, Any]:
     # so neither side (nor performer) is favoured, in same-style matchups too.
     second = "B" if first == "A" else "A"
     after = _hits_after_step(bout.table())
-    return {"seed": spec.seed, "first_side": first,
+    return {"seed": spec.seed, "first_side": first, "performers": list(spec.performers),
             "hits": [s["hits"][first], s["hits"][second]],
             "defenses": [s["defenses"][first], s["defenses"][second]],
             "counters": [s["counters"][first], s["counters"][second]],
@@ -219,6 +221,14 @@ def _hits_after_step(table: pd.DataFrame) -> dict[str, int]:
     return out
 
 
+def alternation(k: int) -> tuple[str, str]:
+    """Bout ``k`` of a group: the side of the first style, and whose actions sides A and B
+    play. Both alternate, the performers every second bout, so over four bouts each style
+    fights on each side with each performer's actions (issue #17's cause (d): the two
+    performers' strikes land at different times)."""
+    return ("A" if k % 2 == 0 else "B"), (("A", "B") if k % 4 < 2 else ("B", "A"))
+
+
 def horizon_styles(params: Mapping[str, Any]) -> dict[str, float]:
     """The horizon curve's styles (name -> horizon): ``experiments.horizon_style`` with each
     of ``experiments.horizons``, everything else (the beam too) unchanged."""
@@ -229,7 +239,7 @@ def horizon_styles(params: Mapping[str, Any]) -> dict[str, float]:
 def experiment_jobs(curated: Path, params: Mapping[str, Any], engine: str = "compiled",
                     raw: Path | None = None) -> tuple[list[Job], list[str], list[str]]:
     """Every experiment bout as a job, its bout id and its group (a matchup or a point of the
-    horizon curve): ``experiments.bouts`` per group, sides alternating."""
+    horizon curve): ``experiments.bouts`` per group, sides and performers alternating."""
     cfg = dict(params["planner"])
     ex = params["experiments"]
     n, seconds, seed0 = int(ex["bouts"]), float(ex["seconds"]), int(ex["seed"])
@@ -247,9 +257,9 @@ def experiment_jobs(curated: Path, params: Mapping[str, Any], engine: str = "com
     jobs_list, names, of = [], [], []
     for name, (a, b) in groups.items():
         for k in range(n):
-            first = "A" if k % 2 == 0 else "B"
+            first, performers = alternation(k)
             sa, sb = (a, b) if first == "A" else (b, a)
-            spec = BoutSpec(f"{name}_{k:02d}", sa, sb, seconds, seed0 + k)
+            spec = BoutSpec(f"{name}_{k:02d}", sa, sb, seconds, seed0 + k, performers)
             # The feet are measured on the matchups only: stitching costs more than planning.
             jobs_list.append((spec, str(Path(curated).resolve()), cfg, (a, b), engine, first,
                               feet if name in ex["matchups"] else None))

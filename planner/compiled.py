@@ -47,12 +47,12 @@ class CompiledPlanner:
     """
 
     def __init__(self, library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
-                 search: str = "alphabeta") -> None:
+                 search: str = "alphabeta", performers: tuple[str, str] = SIDES) -> None:
         from planner.decide import SEARCHES
 
         if search not in SEARCHES:
             raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}")
-        self.model = BoutGame(library, styles, rules)
+        self.model = BoutGame(library, styles, rules, performers)
         self.search, self.rules = search, rules
         self.packed = pack_game(self.model)
         self._g = self.packed.arrays
@@ -94,6 +94,7 @@ class CompiledPlanner:
                         t0 + budget_s if math.isfinite(budget_s) and budget_s > 0 else math.inf,
                         sum(state.a.usage) + sum(state.b.usage)], dtype=float)
         self.packed.rules[kernel.R_HORIZON_END] = ctl[kernel.CTL_HORIZON_END]
+        self.packed.rules[kernel.R_T0] = state.t
         ctr = self._ctr
         gen = ctr[kernel.N_GEN] + 1
         ctr[:] = 0

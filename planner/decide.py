@@ -40,10 +40,10 @@ class Planner:
     fighters are modelled with their own styles (A maximises f = S_A - S_B, B minimises it)."""
 
     def __init__(self, library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
-                 search: str = "alphabeta") -> None:
+                 search: str = "alphabeta", performers: tuple[str, str] = SIDES) -> None:
         if search not in SEARCHES:
             raise ValueError(f"search must be one of {', '.join(SEARCHES)}, got {search!r}")
-        self.model = BoutGame(library, styles, rules)
+        self.model = BoutGame(library, styles, rules, performers)
         self.search, self.rules = search, rules
         self._hints: dict[Hashable, str] = {}  # the previous decision's best moves (labels)
 
@@ -95,14 +95,16 @@ class Decider(Protocol):
 
 
 def make_planner(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
-                 search: str = "alphabeta", engine: str = "compiled") -> Decider:
-    """The planner of ``engine``: ``compiled`` (planner.compiled) or ``reference``."""
+                 search: str = "alphabeta", engine: str = "compiled",
+                 performers: tuple[str, str] = SIDES) -> Decider:
+    """The planner of ``engine``: ``compiled`` (planner.compiled) or ``reference``; sides A
+    and B play the actions of ``performers`` (the curated tables' fighters)."""
     if engine == "reference":
-        return Planner(library, styles, rules, search)
+        return Planner(library, styles, rules, search, performers)
     if engine == "compiled":
         from planner.compiled import CompiledPlanner
 
-        return CompiledPlanner(library, styles, rules, search)
+        return CompiledPlanner(library, styles, rules, search, performers)
     raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
 
 

@@ -342,10 +342,10 @@ def stitch_bout(bout: Bout, raw: Path, curated: Path, blend_s: float, *,
     graph = pd.read_parquet(Path(curated) / "action_graph.parquet")
     cfg = as_section(FeetConfig, feet, "export.feet") if feet is not None else None
     out = {}
-    for fighter in ("A", "B"):
+    for fighter, performer in zip(("A", "B"), bout.performers, strict=True):
         steps = sorted((s for s in bout.steps if s.fighter == fighter), key=lambda s: s.start_t)
-        clips = pick_clips(steps, actions, graph, fighter)
-        sources = {take: load_source(raw, take, fighter, skeletons)
+        clips = pick_clips(steps, actions, graph, performer)  # the clips of whom it plays
+        sources = {take: load_source(raw, take, performer, skeletons)
                    for take in sorted({c[0] for c in clips})}
         figures: dict[str, Any] = {}
         if cfg is not None:

@@ -26,7 +26,9 @@ F_loc (at the end of each chosen action, times its duration) rewards being at th
 preferred range and facing the opponent and penalises overlap; F_fight credits the attacker
 with each strike's expected damage and the defender with the damage its defense avoids;
 F_control charges each action its duration and how often the label was used. Leaves score
-``f = S_A - S_B`` summed over the route; A maximises it, B minimises it. A line ends at the
+``f = S_A - S_B`` summed over the route, each term weighed ``0.5 ** (dt / half_life_s)`` by
+how long ``dt`` after the searched decision it comes (``half_life_s`` 0: in full); A
+maximises it, B minimises it. A line ends at the
 first decision at or past the decider's horizon; a strike still in the air then adds its
 expected effect (``horizon_strikes`` "expected") or nothing ("ignore").
 
@@ -528,7 +530,8 @@ class BoutGame:
             seen = cand.t + self.rules.perception_s
             if seen < o.end - 1e-9 and seen < impact:
                 bodies[1 - side] = o._replace(alert=seen)
-        score = state.score + (1.0 if side == 0 else -1.0) * float(cand.gain[i])
+        score = state.score + (1.0 if side == 0 else -1.0) * float(cand.gain[i]) * self._weight(
+            cand.t)
         return self._advance(State(bodies[0], bodies[1], score)), body
 
     def _carry_on(self, state: State, side: int) -> Move:
@@ -540,6 +543,11 @@ class BoutGame:
             return self._advance(child), body
 
         return Move(CARRY_ON, 0.0, make)
+
+    def _weight(self, t: float) -> float:
+        """What an effect at ``t`` counts in this search (``half_life_s`` after its decision)."""
+        hl = self.rules.half_life_s
+        return 1.0 if hl <= 0.0 else 0.5 ** (max(t - self.t0, 0.0) / hl)
 
     def _chance(self, attacker: Body, victim: Body, kind: Kind, t: float) -> tuple[float, float]:
         """(chance the strike lands, geometric chance) against ``victim`` as it is at ``t``."""
@@ -582,7 +590,8 @@ class BoutGame:
                 p, geom = self._chance(attacker, state[1 - side], kind, attacker.impact)
                 gain_att = self.styles[side].wf * p * kind.damage
                 gain_def = self.styles[1 - side].wf * (geom - p) * kind.damage
-                score = score + (1.0 if side == 0 else -1.0) * (gain_att - gain_def)
+                score = score + (1.0 if side == 0 else -1.0) * (gain_att - gain_def) * \
+                    self._weight(attacker.impact)
         return state._replace(score=score)
 
     def _pending(self, state: State) -> tuple[int, float, float] | None:
@@ -631,6 +640,6 @@ class BoutGame:
             victim = victim._replace(damage=victim.damage + p * dmg,
                                      defenses=victim.defenses + (geom > p))
         sign = 1.0 if side == 0 else -1.0
-        score = state.score + sign * (gain_att - gain_def)
+        score = state.score + sign * (gain_att - gain_def) * self._weight(ti)
         return State(attacker, victim, score) if side == 0 else State(victim, attacker, score)
 

@@ -43,7 +43,8 @@ S_HORIZON, S_RANGE, S_WL, S_WF, S_WC = range(5)
 # rules[field]
 (R_MIN_SEP, R_MIN_SEP_SQ, R_MAX_TURN, R_COS_BACK, R_LAND, R_REACH_SOFT, R_RANGE_SD, R_FACE,
  R_OVERLAP, R_DURATION_COST, R_USAGE_COST, R_PERCEPTION, R_THEIRS, R_CHANCE, R_CHANCE_LO,
- R_CHANCE_HI, R_SETTLE, R_HORIZON_END) = range(18)  # R_HORIZON_END: set per search
+ R_CHANCE_HI, R_SETTLE, R_HORIZON_END, R_T0, R_HALF_LIFE) = range(20)
+# R_HORIZON_END and R_T0 (the searched decision's time) are set per search
 # cand[ply, j, field]: one decision's candidates; the last j of each ply is carrying on
 C_END, C_EX, C_EZ, C_EYAW, C_D, C_COS, C_GAIN, C_RANK, C_IMPACT = range(9)
 N_CAND = 9
@@ -196,6 +197,13 @@ def _chance(row, att: int, vic: int, reach: float, t: float, answer, latest, sof
 
 
 @njit(cache=True)
+def _weight(t: float, rules) -> float:  # type: ignore[no-untyped-def]
+    """What an effect at ``t`` counts in this search (BoutGame._weight)."""
+    hl = rules[R_HALF_LIFE]
+    return 1.0 if hl <= 0.0 else 0.5 ** (max(t - rules[R_T0], 0.0) / hl)
+
+
+@njit(cache=True)
 def resolve(row, side: int, ti: float, landed_by, g) -> bool:  # type: ignore[no-untyped-def]
     """A strike of ``side`` at ``ti`` against what the victim does then (BoutGame._resolve).
     ``landed_by`` < 0: the planner's model (lands when likely enough); else a drawn number
@@ -224,7 +232,8 @@ def resolve(row, side: int, ti: float, landed_by, g) -> bool:  # type: ignore[no
         row[vic + DAMAGE] = row[vic + DAMAGE] + p * dmg
         if geom > p:
             row[vic + DEFENSES] += 1.0
-    row[SCORE] = row[SCORE] + (1.0 if side == 0 else -1.0) * (gain_att - gain_def)
+    row[SCORE] = row[SCORE] + (1.0 if side == 0 else -1.0) * (gain_att - gain_def) * _weight(
+        ti, rules)
     return landed
 
 
@@ -282,7 +291,8 @@ def settle(row, g) -> None:  # type: ignore[no-untyped-def]
             dmg = kind[side, alab, K_DAMAGE]
             gain_att = style[side, S_WF] * p * dmg
             gain_def = style[1 - side, S_WF] * (geom - p) * dmg
-            row[SCORE] = row[SCORE] + (1.0 if side == 0 else -1.0) * (gain_att - gain_def)
+            row[SCORE] = row[SCORE] + (1.0 if side == 0 else -1.0) * (
+                gain_att - gain_def) * _weight(ti, rules)
 
 
 @njit(cache=True)
@@ -479,7 +489,8 @@ def play(stack, ply: int, side: int, j: int, g, cand, meta, n_labels: int) -> No
         impact = cand[ply, j, C_IMPACT] if kind[side, lb, K_IMPACT] < INF else INF
         dst[me + IMPACT] = impact
         dst[me + ALERT] = INF
-        dst[SCORE] = src[SCORE] + (1.0 if side == 0 else -1.0) * cand[ply, j, C_GAIN]
+        dst[SCORE] = src[SCORE] + (1.0 if side == 0 else -1.0) * cand[ply, j, C_GAIN] * _weight(
+            t, rules)
         if impact < INF and kind[1 - side, int(dst[o + LABEL]), K_ALERTABLE] != 0.0:
             seen = t + rules[R_PERCEPTION]  # the opponent may answer the strike
             if seen < dst[o + END] - 1e-9 and seen < impact:

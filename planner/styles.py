@@ -66,6 +66,10 @@ class Rules:
     # A strike launched but not resolved when a line reaches the horizon: "expected" (its
     # expected effect is added to the leaf, as resolving it would) or "ignore".
     horizon_strikes: str = "ignore"
+    # What happens t seconds after the searched decision counts 0.5 ** (t / half_life_s)
+    # (0: everything counts in full). The world draws outcomes and the opponent is not the
+    # model's, so the far end of a long line is the least sure of it.
+    half_life_s: float = 0.0
 
 
 _STYLE_FIELDS = ("horizon_s", "range_m", "wl", "wf", "wc")  # and beam
@@ -187,4 +191,5 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
         hints=_flag("planner.budget.hints", budget.get("hints", True)),
         horizon_strikes=_choice("planner.horizon_strikes", cfg.get("horizon_strikes", "ignore"),
                                 HORIZON_STRIKES),
+        half_life_s=_number("planner.half_life_s", cfg.get("half_life_s", 0.0)),
     )

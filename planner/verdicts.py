@@ -3,8 +3,9 @@ Wilson intervals, permutation tests, and the verdict on each claim.
 
 Inputs are the per-bout records ``planner.bouts`` makes (two fighters per bout, listed by
 style slot: ``first`` is the matchup's first style, on side A in even bouts and B in odd
-ones). Everything here is a pure function of those records (and the seed of the permutation
-tests), so the same bouts give the same report bytes.
+ones; sides A and B play performer A's and B's actions, swapped every second pair of bouts).
+Everything here is a pure function of those records (and the seed of the permutation tests),
+so the same bouts give the same report bytes.
 """
 
 from __future__ import annotations
@@ -64,6 +65,9 @@ def aggregate(styles: Sequence[str], bouts: list[dict[str, Any]]) -> dict[str, A
     first_a = np.array([b["first_side"] == "A" for b in bouts])
     a_hits = np.where(first_a, h[:, 0], h[:, 1])
     b_hits = np.where(first_a, h[:, 1], h[:, 0])
+    # Whose actions side A played (the performers alternate too): performer A's fighter.
+    perf_a = np.array([tuple(b.get("performers", "AB"))[0] == "A" for b in bouts])
+    pa_hits, pb_hits = np.where(perf_a, a_hits, b_hits), np.where(perf_a, b_hits, a_hits)
     out = {
         "styles": list(styles), "bouts": n, "label": f"{styles[0]} vs {styles[1]}",
         "hits_mean": [_r(x) for x in h.mean(axis=0)],
@@ -78,6 +82,9 @@ def aggregate(styles: Sequence[str], bouts: list[dict[str, Any]]) -> dict[str, A
         "first_outhits": wilson(int((h[:, 0] > h[:, 1]).sum()), n),
         "a_outhits": wilson(int((a_hits > b_hits).sum()), n),
         "b_outhits": wilson(int((b_hits > a_hits).sum()), n),
+        # ... and the fighter playing performer A's actions out-hits performer B's, or B's A's.
+        "performer_a_outhits": wilson(int((pa_hits > pb_hits).sum()), n),
+        "performer_b_outhits": wilson(int((pb_hits > pa_hits).sum()), n),
         "first_hits_after_step": wilson(int(after[:, 0].sum()), int(h[:, 0].sum())),
         "mean_distance_m": mean_ci([b["mean_distance_m"] for b in bouts]),
         "nodes_per_bout": round(float(np.mean([b["nodes"] for b in bouts]))),
@@ -134,7 +141,11 @@ def claims(t: Mapping[str, Any], seed: int) -> dict[str, Any]:
             "verdict": f"outboxer vs infighter >= 0.1 m further apart than infighter vs "
                        f"infighter; most outboxer hits within {STEP_IN_S:g} s of a step forward"}
     if same:
-        sides = {k: {"a_outhits": m["a_outhits"], "b_outhits": m["b_outhits"]}
+        # The performers' shares are reported beside, not judged: sides alternate performers,
+        # so a performer's edge (its strikes land sooner) shows there, not on a side.
+        sides = {k: {"a_outhits": m["a_outhits"], "b_outhits": m["b_outhits"],
+                     **{w: m[w] for w in ("performer_a_outhits", "performer_b_outhits")
+                        if w in m}}
                  for k, m in same.items()}
         out["5_same_style_sides_even"] = {
             "matchups": sides,

@@ -17,8 +17,9 @@ from typer.testing import CliRunner
 from pipeline.bvh import Motion, read_bvh
 from pipeline.cli import app
 from pipeline.schemas import BOUT_SCHEMA
-from planner.bouts import BoutSpec, bout_specs, play, run_experiments
+from planner.bouts import BoutSpec, alternation, bout_specs, play, run_experiments, write_bout
 from planner.export import FADE_SPEED_MPS, _fade_frames, load_source, pick_clips, stitch
+from planner.library import load_library
 
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
@@ -112,6 +113,45 @@ def test_counters_follow_the_fighters_own_defenses_and_add_up(data):
         # defenders answered strikes mid-guard: each answer that defended cut its action
         assert sum(s["answer_decisions"].values()) > 0
     assert total > 0
+
+
+def test_swapped_performers_play_each_others_actions_and_clips(data, tmp_path):
+    cfg = PARAMS["planner"]
+    lib = load_library(data / "curated")
+    bout = play(BoutSpec("sw", "short", "long", 10.0, 4, ("B", "A")), data / "curated", cfg)
+    assert bout.summary["performers"] == {"A": "B", "B": "A"}
+    t = bout.table()
+    for side, performer in (("A", "B"), ("B", "A")):
+        whole = t[(t.fighter == side) & ~t.interrupted & (t.end_t < 10.0 - 1e-9)]
+        whole = whole[whole.label != "guard"].iloc[1:]  # a step's bridge precedes it
+        assert len(whole) >= 3
+        both = [lb for lb in whole.label if lb in lib.kinds[side]]
+        own = [lib.kinds[performer][lb].duration_s for lb in whole.label]
+        other = [lib.kinds[side][lb].duration_s for lb in both]
+        # each action lasts what the performer it plays needs (its bridge frames added)
+        spans = (whole.end_t - whole.start_t).to_numpy()
+        assert (spans >= np.array(own) - 1e-9).all()
+        # the two performers' actions differ: the spans are the performer's, not the side's
+        assert not np.allclose([lib.kinds[performer][lb].duration_s for lb in both], other)
+    write_bout(bout, tmp_path / "sw", data / "raw", data / "curated",
+               float(PARAMS["graph"]["blend_s"]))
+    stored = pd.read_parquet(tmp_path / "sw" / "bout.parquet")
+    actions = pd.read_parquet(data / "curated" / "actions.parquet")
+    assert (stored.source_fighter == stored.fighter.map({"A": "B", "B": "A"})).all()
+    # every clip comes from the performer it plays, with the step's label
+    clips = actions.set_index(["take_id", "fighter", "segment_id"])["label"]
+    for r in stored.itertuples():
+        assert clips[(r.source_take, r.source_fighter, r.source_segment)] == r.label
+
+
+def test_sides_and_performers_alternate_over_four_bouts():
+    seen = set()
+    for k in range(4):
+        first, performers = alternation(k)
+        second = "B" if first == "A" else "A"
+        # (the first style's side, whose actions it plays, whose its opponent plays)
+        seen.add((first, performers["AB".index(first)], performers["AB".index(second)]))
+    assert seen == {("A", "A", "B"), ("B", "B", "A"), ("A", "B", "A"), ("B", "A", "B")}
 
 
 def test_minimax_and_alphabeta_give_the_identical_bout(data):
@@ -266,8 +306,9 @@ def test_experiments_report_each_matchup_and_the_claims(data):
     assert set(report["matchups"]) == set(PARAMS["experiments"]["matchups"])
     for m in report["matchups"].values():
         assert m["bouts"] == 2 and len(m["per_bout"]) == 2
-        # sides (and so performers) alternate between bouts, in same-style matchups too
+        # sides alternate between bouts, in same-style matchups too (performers every second)
         assert [b["first_side"] for b in m["per_bout"]] == ["A", "B"]
+        assert [b["performers"] for b in m["per_bout"]] == [["A", "B"], ["A", "B"]]
         share, lo, hi = m["first_outhits"]
         assert lo <= share <= hi and 0 <= lo and hi <= 1
         mean, lo, hi = m["hits_per_bout"]

@@ -218,16 +218,19 @@ def test_a_strike_in_flight_at_the_horizon_counts_its_expected_damage():
     # horizon at 0.54 s, so the line ends with the jab in the air.
     values = {}
     for mode in ("expected", "ignore"):
-        game = toy_game(horizon_strikes=mode)
-        s0 = game.start(distance=0.6)
-        s0 = s0._replace(b=s0.b._replace(end=2.0))
-        game.for_decision(s0)
-        game.horizon_end = 0.54
-        child = game.play(s0, game.choose(s0, "jab"))
-        assert game.is_terminal(child) and child.a.impact == pytest.approx(0.7)
-        values[mode] = game.value(child)
-    # In reach, aimed, no defense running: the jab's whole damage (1.0, wf 1.0) for A.
-    assert values["expected"] - values["ignore"] == pytest.approx(1.0)
+        for hl in (0.0, 0.4):
+            game = toy_game(horizon_strikes=mode, half_life_s=hl)
+            s0 = game.start(distance=0.6)
+            s0 = s0._replace(b=s0.b._replace(end=2.0))
+            game.for_decision(s0)
+            game.horizon_end = 0.54
+            child = game.play(s0, game.choose(s0, "jab"))
+            assert game.is_terminal(child) and child.a.impact == pytest.approx(0.7)
+            values[mode, hl] = game.value(child)
+    # In reach, aimed, no defense running: the jab's whole damage (1.0, wf 1.0) for A, as
+    # much of it as comes 0.2 s after the decision under a half-life.
+    assert values["expected", 0.0] - values["ignore", 0.0] == pytest.approx(1.0)
+    assert values["expected", 0.4] - values["ignore", 0.4] == pytest.approx(0.5 ** 0.5)
     # Before the horizon nothing is settled: the strike resolves when it lands.
     game = toy_game(horizon_strikes="expected")
     s0 = game.start(distance=0.6)
@@ -269,3 +272,32 @@ def test_states_are_immutable_and_hashable():
     assert isinstance(s0, State) and hash(s0) == hash(game.start())
     with pytest.raises(AttributeError):
         s0.a.x0 = 1.0  # type: ignore[misc]
+
+
+def test_later_effects_count_less_by_the_half_life():
+    """A gain counts 0.5 ** (dt / half_life_s) of itself, dt after the searched decision: in
+    full at the decision, half one half-life later, and in full everywhere when it is 0."""
+    games = {hl: toy_game(half_life_s=hl) for hl in (0.0, 0.4, 0.2)}
+    s0 = games[0.0].start(distance=1.5)
+
+    def deltas(game, line, start=s0):
+        game.for_decision(start)  # every search starts at t0 = 0.5 s
+        s, out = start, []
+        for label in line:
+            child = game.choose(s, label).child
+            out.append((s.t, child.score - s.score))
+            s = child
+        return out
+
+    # A steps at 0.5 s, B guards at 0.5 s, A guards at 0.9 s: no strike on this line
+    full, half = (deltas(games[hl], ("step_forward", "guard", "guard")) for hl in (0.0, 0.4))
+    for (t, d_full), (_, d_half) in zip(full, half, strict=True):
+        assert d_half == pytest.approx(d_full * 0.5 ** ((t - 0.5) / 0.4))
+    assert abs(half[2][1]) == pytest.approx(abs(full[2][1]) / 2) and full[2][1] != 0.0
+    # A jabs at 0.5 s; B's guard at 0.5 s counts in full, the jab resolving at 0.7 s (in
+    # B's move) counts w = 0.5 ** (0.2 / half_life): d = gain + w * effect
+    close = games[0.0].start(distance=0.7)  # in reach
+    d = {hl: deltas(g, ("jab", "guard"), close)[1][1] for hl, g in games.items()}
+    w4, w2 = 0.5 ** (0.2 / 0.4), 0.5 ** (0.2 / 0.2)
+    assert d[0.0] != pytest.approx(d[0.4])
+    assert (d[0.0] - d[0.4]) / (d[0.0] - d[0.2]) == pytest.approx((1 - w4) / (1 - w2))

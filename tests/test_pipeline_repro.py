@@ -41,6 +41,8 @@ def _copy_repo(dest: Path, seed: int = 99) -> Path:
     params["bouts"]["seconds"] = 3
     params["experiments"].update(bouts=1, seconds=3)
     params["crowd"]["scene"].update(fighters=4, seconds=3)
+    # A small repertoire for the suggester: every cluster stage of these runs trains it anew.
+    params["cluster"]["suggest"].update(takes=1, seconds=30, trees=50)
     (dest / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     assert _sh(dest, "git", "init", "-q").returncode == 0
     assert _sh(dest, "git", "add", "-A").returncode == 0
