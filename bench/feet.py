@@ -86,10 +86,12 @@ def measure_bout(bout: Any, data: Path, params: Mapping[str, Any], runs: int) ->
         held, free = made[True][fighter], made[False][fighter]
         first = next(iter(held.sources.values()))
         src_max = max(float(_speeds_m(s.motion, s.scale).max()) for s in held.sources.values())
-        starts = np.flatnonzero(np.diff(held.stitched.clip) != 0) + 1
         k = int(round(blend / held.motion.frame_time))  # the blend's frames at this rate
-        near = np.unique(np.clip(starts[:, None] + np.arange(-k, k + 1), 0,
-                                 held.motion.n_frames - 2))
+        # Each junction from blend_s before it to the end of its own fade (longer where the
+        # pose jumps far: planner.export._fade_frames), so no faded frame is left out.
+        near = np.unique(np.concatenate(
+            [np.arange(f0 - k, f0 + max(n, k) + 1) for f0, n in held.stitched.fades]
+            or [np.zeros(0, dtype=int)]).clip(0, held.motion.n_frames - 2))
         speed = _speeds_m(held.motion, first.scale)[near]
         out[fighter] = {
             "locked": held.feet["bout"], "unlocked": free.feet["bout"],

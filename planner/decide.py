@@ -55,9 +55,11 @@ class Planner:
         else:
             budget = Budget(seconds=self.rules.budget_s, nodes=self.rules.budget_nodes,
                             depth=_MAX_DEPTH)
-            searcher = Searcher(game, order=game.order,
-                                hints=self._hints if self.rules.hints else None,
-                                ident=_label)
+            def hinted(hints: dict[Hashable, str]) -> Searcher:
+                return Searcher(game, order=game.order,
+                                hints=hints if self.rules.hints else None, ident=_label)
+
+            searcher = hinted(self._hints)
             if deepens(self.rules):
                 result = searcher.best(state, budget)
             else:
@@ -66,9 +68,7 @@ class Planner:
                     # The one search ran out of nodes: rather than the first legal move, the
                     # deepest search that fits in a budget of its own (a shorter look ahead),
                     # hinted by what the one search found (as the compiled engine's retry).
-                    searcher = Searcher(game, order=game.order,
-                                        hints=searcher.bests if self.rules.hints else None,
-                                        ident=_label)
+                    searcher = hinted(searcher.bests)
                     result = searcher.best(state, budget)
             self._hints = searcher.bests
         move = result.move

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import statistics
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -176,6 +176,8 @@ class Stitched:
     clip: np.ndarray  # (F,) index of the step each output frame plays (-1: none)
     source_t: np.ndarray  # (F,) the source time it shows
     contacts: np.ndarray  # (F, 2) the source's foot contacts at the frame it shows
+    # (first frame, frames) of each junction's fade: at least blend_s, longer for a far jump
+    fades: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
 
 
 def stitch(steps: list[Step], clips: list[tuple[str, int, float, float]],
@@ -200,6 +202,7 @@ def stitch(steps: list[Step], clips: list[tuple[str, int, float, float]],
     rot_cols = np.array([k for k, c in enumerate(ch for chans in layout for ch in chans)
                          if c.endswith("rotation")])
     prev_last: np.ndarray | None = None
+    fades: list[tuple[int, int]] = []
     for i, (s, (take, _seg, c0, c1)) in enumerate(zip(steps, clips, strict=True)):
         src = sources[take]
         sel = np.flatnonzero((t_out >= s.start_t - 1e-9) & (t_out < s.end_t - 1e-9))
@@ -213,6 +216,7 @@ def stitch(steps: list[Step], clips: list[tuple[str, int, float, float]],
         if prev_last is not None and n_blend > 0:
             n = _fade_frames(src, prev_last, block[0], n_blend)
             _blend(block, prev_last, rot_cols, src.root_pos_cols[1], n)
+            fades.append((int(sel[0]), n))
         out[sel] = block
         which[sel], shown[sel] = i, t_src
         if src.contacts is not None:  # the frame shown, whatever the warp, turn and correction
@@ -221,7 +225,8 @@ def stitch(steps: list[Step], clips: list[tuple[str, int, float, float]],
         prev_last = block[-1]
     motion = Motion(first.motion.joint_names, first.motion.parents, first.motion.offsets,
                     first.motion.channels, out, dt, first.motion.end_sites, [], "bout")
-    return Stitched(motion, which, shown, contacts)
+    return Stitched(motion, which, shown, contacts,
+                    np.array(fades, dtype=np.int64).reshape(-1, 2))
 
 
 def _sample(motion: Motion, t: np.ndarray) -> np.ndarray:

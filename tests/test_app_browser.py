@@ -145,13 +145,17 @@ def test_edits_act_on_the_selected_segment_whatever_the_route(server):
         expect(segment).to_have_value("3", timeout=15000)
         page.get_by_role("heading", name="Annotate").click()
         _settle(page)  # leaving the box commits its value again: let that rerun end first
+        # The key bindings are a script the page installs once its frame has loaded (slow on
+        # a busy machine); a person sees the page before pressing keys, so wait for it too.
+        page.wait_for_function("() => !!document.getElementById('ringside-keys')",
+                               polling=100, timeout=60_000)
         page.keyboard.press("j")
-        expect(segment).to_have_value("4", timeout=15000)
+        expect(segment).to_have_value("4", timeout=30000)
         page.keyboard.press("k")
-        expect(segment).to_have_value("3", timeout=15000)
+        expect(segment).to_have_value("3", timeout=30000)
         page.keyboard.press("j")
         page.keyboard.press("j")
-        expect(segment).to_have_value("5", timeout=15000)
+        expect(segment).to_have_value("5", timeout=30000)
         segs = _segments(d, "synth_001", "A")
         expect(describe.first).to_contain_text(f"from {segs.loc[5, 'start_t']:.2f} to")
         expect(page.get_by_label("New start (s)")).to_have_value(f"{segs.loc[5, 'start_t']:.3f}")

@@ -261,6 +261,14 @@ def test_junction_blends_last_a_time_not_a_frame_count(data):
         assert moved[k:k + n].all(), (k, np.flatnonzero(moved[k:k + 2 * n]))  # at least 0.1 s
         checked += 1
     assert checked >= 3
+    # Each junction's fade is on record (the feet bench reads its junction frames from it):
+    # where it starts, at least 0.1 s long, and nothing offset past its end.
+    fades = {int(f0): int(k) for f0, k in soft.fades}
+    changes = set((np.flatnonzero(np.diff(soft.clip) != 0) + 1).tolist())
+    assert set(starts.tolist()) <= set(fades) <= changes
+    bounds = sorted(fades) + [len(hard)]
+    for f0, nxt in zip(bounds[:-1], bounds[1:], strict=True):
+        assert fades[f0] >= n and not moved[f0 + fades[f0]:nxt].any()
 
 
 def test_a_far_jump_fades_longer_so_the_fade_stays_under_its_speed(data):
