@@ -29,7 +29,6 @@ from planner.search import Searcher
 from planner.styles import Rules, Style, load_rules, style
 
 FULL = (64, 64, 64, 1)
-WIDE = (12, 8, 4, 2)  # the beams issue 17's foresight needs
 FRAME_HZ = 30.0  # boxer-frames: Lee and Lee (2004) plan boxers at 0.3 ms per boxer-frame
 LEE_LEE_MS = 0.3
 
@@ -137,21 +136,23 @@ def _bout(lib: ActionLibrary, rules: Rules, st: Style, seconds: float, seed: int
 
 def bout_shares(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any]) -> dict[str, Any]:
     """Alpha-beta's nodes over a whole 20-s bout against plain minimax's on the same bout
-    (checked identical), with and without iterative deepening, at 1 and 3 s."""
+    (checked identical), with and without iterative deepening, at 1 and 3 s, with the
+    previous decision's hints (``_beam``, as bouts decide) and without (``_nohints``)."""
     out: dict[str, Any] = {}
-    for beam, tag in ((None, "beam"), (WIDE, "wide")):
-        for horizon in (1.0, 3.0):
-            st = _with(style(cfg, "long"), horizon, beam)
-            mm, _ = _bout(lib, rules, st, 20.0, 3, search="minimax")
+    for horizon in (1.0, 3.0):
+        st = _with(style(cfg, "long"), horizon)
+        mm, _ = _bout(lib, rules, st, 20.0, 3, search="minimax")  # minimax takes no hints
+        for hints, tag in ((True, "beam"), (False, "nohints")):
             key = f"{horizon:.0f}s_{tag}"
             for deepen in (True, False):
-                ab, _ = _bout(lib, dataclasses.replace(rules, deepen=deepen), st, 20.0, 3)
+                ab, _ = _bout(lib, dataclasses.replace(rules, deepen=deepen, hints=hints), st,
+                              20.0, 3)
                 if not ab.table().equals(mm.table()):
                     raise AssertionError(f"alpha-beta and minimax bouts differ ({key})")
                 name = "deepening" if deepen else "one_search"
                 out[f"alphabeta_share_{name}_{key}"] = round(
                     ab.summary["nodes"] / mm.summary["nodes"], 4)
-            out[f"minimax_nodes_{key}"] = mm.summary["nodes"]
+        out[f"minimax_nodes_{horizon:.0f}s"] = mm.summary["nodes"]
     out["alphabeta_share_goal"] = 0.25
     return out
 
@@ -186,9 +187,9 @@ def bench_planner(runs: int, curated: Path) -> dict[str, Any]:
 
 
 def bench_bouts(runs: int, curated: Path) -> dict[str, Any]:
-    """A 60-s long-versus-long bout with the styles' beam and with ``WIDE`` (goal: under 6 s
-    on one core), the planning cost per boxer-frame, and a matchup of 20 bouts on both cores
-    against the same matchup on one."""
+    """A 60-s long-versus-long bout with the previous decision's hints (as bouts decide) and
+    without (goal: under 6 s on one core), the planning cost per boxer-frame, and a matchup
+    of 20 bouts on both cores against the same matchup on one."""
     from planner.bouts import run_experiments, write_bout
 
     if not (curated / "action_graph.parquet").exists():
@@ -196,12 +197,13 @@ def bench_bouts(runs: int, curated: Path) -> dict[str, Any]:
     params, cfg = _config(curated.parents[1])
     lib, rules = load_library(curated), load_rules(cfg)
     out: dict[str, Any] = {}
-    for beam, tag in ((None, "beam"), (WIDE, "wide")):
-        st = _with(style(cfg, "long"), beam=beam)
+    st = style(cfg, "long")
+    for hints, tag in ((True, "beam"), (False, "nohints")):
         times, cpu, search_s, bout = [], [], [], None
         for k in range(runs):
             c0 = time.process_time()
-            bout, seconds = _bout(lib, rules, st, 60.0, 100 + k)
+            bout, seconds = _bout(lib, dataclasses.replace(rules, hints=hints), st, 60.0,
+                                  100 + k)
             cpu.append(time.process_time() - c0)
             times.append(seconds)
             search_s.append(bout.summary["search_s"])

@@ -73,9 +73,7 @@ def score_world(cfg: Config, world: SyntheticWorld, suggester: LabelSuggester | 
             out[f"hungarian_{k}"] = e["hungarian_accuracy"]
         if k == 3:
             acts_3, segs_3, subset_3 = acts, segs, subset
-    parts = [take_responses(a, world.frames[t], cfg.interactions)
-             for t, a in acts_3.groupby("take_id", sort=True)]
-    q = interaction_quality(pd.concat(parts, ignore_index=True), world.truth_responses)
+    q = _pairing(acts_3, world, cfg)
     out["pairs_found"] = q["pairs_found_share"]
     out["defense_named_right"] = q["defense_named_right_share"]
     out["median_delay_error_s"] = q["median_delay_error_s"]
@@ -84,11 +82,15 @@ def score_world(cfg: Config, world: SyntheticWorld, suggester: LabelSuggester | 
         cfg.cluster.suggest, committee=True))
     acts_c = build_actions(world.features, world.frames, segs_3, subset_3, committee,
                            cfg.taxonomy, world.fps, suggester)
-    parts = [take_responses(a, world.frames[t], cfg.interactions)
-             for t, a in acts_c.groupby("take_id", sort=True)]
-    out["pairs_found_committee"] = interaction_quality(pd.concat(parts, ignore_index=True),
-                                                       world.truth_responses)["pairs_found_share"]
+    out["pairs_found_committee"] = _pairing(acts_c, world, cfg)["pairs_found_share"]
     return out
+
+
+def _pairing(acts: pd.DataFrame, world: SyntheticWorld, cfg: Config) -> dict[str, Any]:
+    """The attack/answer pairing of ``acts`` (every take) against the generator's truth."""
+    parts = [take_responses(a, world.frames[t], cfg.interactions)
+             for t, a in acts.groupby("take_id", sort=True)]
+    return interaction_quality(pd.concat(parts, ignore_index=True), world.truth_responses)
 
 
 def quality_grid(cfg: Config, seeds: tuple[int, ...] = SEEDS, minutes: tuple[int, ...] = MINUTES,
