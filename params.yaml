@@ -54,9 +54,16 @@ cluster:
   # segments on every seed measured (README "Annotation effort"), at the cost of a few
   # propagated defenses that no longer pass interactions' min_defense_confidence (pairs).
   # prior: propagated labels are weighed by the forest's probabilities (plus a uniform share)
-  # to this power: the seed labels fit the repertoire's eye to the capture (0: off; README
-  # "Quality, measured": with 1.0 the worst label accuracy with 1 label per class rises most).
-  suggest: {seed: 1414, takes: 4, seconds: 90, fps: 60, trees: 200, committee: true, prior: 1.0}
+  # to this power times the share of the capture's labelled segments the forest names right
+  # itself: the seed labels fit the repertoire's eye to the capture, as far as they bear it out
+  # (0: off; README "Quality, measured": 2.0 lifts the worst label accuracy with 1 label per
+  # class most). unstruck: attacks' weight in a segment where no strike was found (the
+  # detector's thresholds are real captures' and miss most synthetic strikes: 0 forbade those
+  # attacks; 1 calls a step of the real dataset-1_punch_normal_001 a punch); struck: every
+  # other class's weight in a segment holding one (the detector takes a fast parry for a
+  # punch; 0.1 lost one of the real Boxing_Toes' 9 punches, 0.05 keeps them all).
+  suggest: {seed: 1414, takes: 4, seconds: 90, fps: 60, trees: 200, committee: true, prior: 2.0,
+            unstruck: 0.3, struck: 0.05}
   # opponent (off): no defense and no reaction where no segment a first reading calls an
   # attack of the opponent's comes within answer_s (a defense answers an attack, a reaction
   # follows a landed strike). True of the generator's truth, but the first reading misses

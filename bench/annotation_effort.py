@@ -1,7 +1,8 @@
 """Annotation effort, measured: a simulated annotator works through the review-next list.
 
 The annotator is the generator's truth. Each round it takes 10 segments nobody has labelled
-yet, either least confident first (the app's review list) or in a random order, and labels
+yet, in the app's review-next order (the least confident of each cluster first), least
+confident first alone or in a random order (three of them, the median compared), and labels
 each as a careful annotator would: the true action under the segment's middle, with its true
 start and end (so a wrong boundary is corrected too). Then the segment and cluster stages run
 again (annotators' boundaries win, their labels propagate) and the frame label accuracy of
@@ -25,7 +26,7 @@ import pandas as pd
 
 from pipeline.actions import build_actions
 from pipeline.config import Config, load_config
-from pipeline.labels import LABEL_COLUMNS
+from pipeline.labels import LABEL_COLUMNS, review_next
 from pipeline.metrics import evaluate
 from pipeline.rehearsal import SyntheticWorld, synthetic_world
 from pipeline.stages import segment_all, suggester_of
@@ -52,8 +53,9 @@ def _truth_under(world: SyntheticWorld, row: pd.Series) -> dict[str, Any]:
 def annotate(cfg: Config, world: SyntheticWorld, order: str, suggester: LabelSuggester | None,
              *, batch: int = BATCH, target: float = max(TARGETS), max_rounds: int = 200,
              seed: int = 0) -> list[dict[str, Any]]:
-    """The curve of one order (``least_confident`` or ``random``): after every round, the
-    segments reviewed, how many of them were wrong (corrections) and the frame accuracy."""
+    """The curve of one order (``review_next``, ``least_confident`` or ``random``): after
+    every round, the segments reviewed, how many of them were wrong (corrections) and the
+    frame accuracy."""
     rng = np.random.default_rng(seed)
     fps = float(np.median(list(world.fps.values())))
     labels = pd.DataFrame({c: pd.Series(dtype="float64" if c.endswith("_t") else "object")
@@ -73,7 +75,9 @@ def annotate(cfg: Config, world: SyntheticWorld, order: str, suggester: LabelSug
         todo = acts[acts["label_source"] != "human"]
         if todo.empty:
             break
-        if order == "least_confident":
+        if order == "review_next":
+            picked = review_next(todo).head(batch)
+        elif order == "least_confident":
             picked = todo.sort_values(["confidence", "take_id", "fighter", "start_t"]).head(batch)
         else:
             picked = todo.iloc[rng.permutation(len(todo))[:batch]]
@@ -97,10 +101,13 @@ def with_committee(cfg: Config, on: bool) -> Config:
     return dataclasses.replace(cfg, cluster=dataclasses.replace(cfg.cluster, suggest=suggest))
 
 
-# The orders compared: the review list without and with the suggester's committee doubt
-# (cluster.suggest.committee, on by default), and random.
-ORDERS = {"least_confident": ("least_confident", False),
+# The orders compared: the app's review-next list (the least confident of each cluster
+# first, ``pipeline.labels.review_next``), least confident first alone (without and with the
+# suggester's committee doubt, cluster.suggest.committee, on by default), and random.
+ORDERS = {"review_next": ("review_next", True), "least_confident": ("least_confident", False),
           "least_confident_committee": ("least_confident", True), "random": ("random", False)}
+RATIOS = ("review_next", "least_confident", "least_confident_committee")
+RANDOM_ORDERS = 3
 
 
 def effort(cfg: Config, *, seed: int = SEED, takes: int = 1, seconds: float = 60.0,
@@ -113,12 +120,18 @@ def effort(cfg: Config, *, seed: int = SEED, takes: int = 1, seconds: float = 60
         curves = {name: annotate(with_committee(cfg, committee), world, order, suggester,
                                  seed=seed)
                   for name, (order, committee) in ORDERS.items()}
+        # One random order is luck: the baseline is the median of RANDOM_ORDERS of them.
+        randoms = [curves["random"]] + [
+            annotate(with_committee(cfg, False), world, "random", suggester, seed=seed + i)
+            for i in range(1, RANDOM_ORDERS)]
     out: dict[str, Any] = {"seed": seed, "takes": takes, "seconds": seconds, "fps": fps,
                            "batch": BATCH, "curves": curves}
     for t in TARGETS:
-        rnd = needed(curves["random"], t)
+        runs = [needed(c, t) for c in randoms]
+        rnd = float(np.median(runs)) if None not in runs else None
         row: dict[str, Any] = {name: needed(c, t) for name, c in curves.items()}
-        for name in ("least_confident", "least_confident_committee"):
+        row["random"], row["random_orders"] = rnd, runs
+        for name in RATIOS:
             row[f"{name}_ratio"] = round(row[name] / rnd, 3) if row[name] and rnd else None
         out[f"reviewed_to_{round(t * 100)}"] = row
     return out
@@ -128,7 +141,8 @@ def effort_html(result: dict[str, Any]) -> str:
     import plotly.graph_objects as go
 
     fig = go.Figure()
-    for order, colour in (("least_confident", "#c0392b"), ("least_confident_committee", "#e67e22"),
+    for order, colour in (("review_next", "#1e8449"), ("least_confident", "#c0392b"),
+                          ("least_confident_committee", "#e67e22"),
                           ("random", "#2471a3")):
         c = result["curves"][order]
         fig.add_trace(go.Scatter(x=[p["reviewed"] for p in c], y=[p["accuracy"] for p in c],

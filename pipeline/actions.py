@@ -136,7 +136,8 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
     suggested: list[str | None] = [None] * len(table)
     sure = np.zeros(len(table))
     if suggester is not None:
-        opinion = suggester.proba(X, strike_limbs or None, taxa)
+        opinion = suggester.proba(X, strike_limbs or None, taxa,
+                                  cfg.suggest.unstruck, cfg.suggest.struck)
         if cfg.evidence.opponent:
             opinion = _answers_only(opinion, suggester.classes_, table, taxa, cfg)
         suggested, sure = best_of(opinion, suggester.classes_)
@@ -160,7 +161,15 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
                                             clusters=table["cluster_id"].to_numpy())
         if suggester is not None and cfg.suggest.prior > 0:
             # The repertoire's eye as a prior: a few labels per class fit it to this capture.
-            proba = proba * suggester.prior(opinion, seeded, cfg.suggest.prior)
+            # The spread gets a uniform share as the prior has one: with one label per class
+            # most rows have no labelled neighbour of their true class in reach, and a class
+            # the spread gives nothing could never win, however sure the repertoire is
+            # (README "Quality, measured": the worst label accuracy with 1 per class). The
+            # prior weighs as much as the annotators bear the suggester out: on captures
+            # unlike its repertoire, where it names their labelled segments wrong, the
+            # annotators' labels spread on their own.
+            weight = cfg.suggest.prior * suggester.trust(opinion, seeds)
+            proba = (proba + 1.0 / proba.shape[1]) * suggester.prior(opinion, seeded, weight)
         total = proba.sum(axis=1, keepdims=True)
         proba = np.divide(proba, total, out=np.zeros_like(proba), where=total > 0)
         if cfg.evidence.opponent:

@@ -109,6 +109,8 @@ class SuggestConfig:
     trees: int = bounds(ge=1)
     committee: bool
     prior: float = bounds(ge=0)         # the suggester's weight in propagated labels (0: none)
+    unstruck: float = bounds(ge=0, le=1)  # attacks' weight in a segment holding no strike found
+    struck: float = bounds(ge=0, le=1)    # other classes' weight in one holding a strike
 
 
 @dataclass(frozen=True)

@@ -54,20 +54,21 @@ class LabelSuggester(BaseEstimator, ClassifierMixin):
         return self.forest_.predict_proba(np.asarray(X, dtype=np.float64))
 
     def proba(self, X: np.ndarray, strike_limbs: Sequence[str | None] | None = None,
-              taxonomy: Mapping[str, Taxon] | None = None) -> np.ndarray:
+              taxonomy: Mapping[str, Taxon] | None = None, unstruck: float = 0.0,
+              struck: float = 0.0) -> np.ndarray:
         """Class probabilities (columns: ``classes_``). With ``strike_limbs`` (per row, the
         limb of the strike found in the segment, or None) and the ``taxonomy``, the evidence
-        decides the kind: a segment holding a strike gets an attack of that limb, one
-        holding none gets no attack; the classifier picks among what remains."""
+        weighs in (``constrained``, with its ``unstruck`` and ``struck``)."""
         proba = self.predict_proba(X)
         if strike_limbs is not None and taxonomy is not None:
-            proba = constrained(proba, self.classes_, strike_limbs, taxonomy)
+            proba = constrained(proba, self.classes_, strike_limbs, taxonomy, unstruck, struck)
         return proba
 
     def suggest(self, X: np.ndarray, strike_limbs: Sequence[str | None] | None = None,
-                taxonomy: Mapping[str, Taxon] | None = None) -> tuple[list[str], np.ndarray]:
+                taxonomy: Mapping[str, Taxon] | None = None, unstruck: float = 0.0,
+                struck: float = 0.0) -> tuple[list[str], np.ndarray]:
         """(label, confidence) for every row of ``X`` (see ``proba``)."""
-        return best_of(self.proba(X, strike_limbs, taxonomy), self.classes_)
+        return best_of(self.proba(X, strike_limbs, taxonomy, unstruck, struck), self.classes_)
 
     def prior(self, proba: np.ndarray, classes: Sequence[str] | np.ndarray, weight: float
               ) -> np.ndarray:
@@ -79,6 +80,16 @@ class LabelSuggester(BaseEstimator, ClassifierMixin):
         cols = np.array([index.get(str(c), -1) for c in classes])
         known = np.where(cols >= 0, proba[:, np.maximum(cols, 0)], 0.0)
         return (known + floor) ** float(weight)
+
+    def trust(self, proba: np.ndarray, seeds: Mapping[int, str]) -> float:
+        """How far this capture's annotators bear the suggester out: the share of the
+        labelled rows (``seeds``: row -> label) whose label it would give itself (0 when it
+        knows none of their labels)."""
+        known = [(r, lab) for r, lab in seeds.items() if lab in set(self.classes_)]
+        if not known:
+            return 0.0
+        best = self.classes_[proba[[r for r, _ in known]].argmax(axis=1)]
+        return float(np.mean([b == lab for b, (_, lab) in zip(best, known, strict=True)]))
 
     def agreement(self, proba: np.ndarray, labels: Sequence[str | None]) -> np.ndarray:
         """Per row, how far the suggester goes along with ``labels``: its probability of
@@ -97,14 +108,18 @@ def best_of(proba: np.ndarray, classes: Sequence[str]) -> tuple[list[str], np.nd
 
 
 def constrained(proba: np.ndarray, classes: Sequence[str], strike_limbs: Sequence[str | None],
-                taxonomy: Mapping[str, Taxon]) -> np.ndarray:
-    """``proba`` with every class the strike evidence rules out set to 0, renormalised (a row
-    the evidence leaves no class keeps its probabilities): a row holding a strike is an
-    attack of that limb, one holding none no attack."""
+                taxonomy: Mapping[str, Taxon], unstruck: float = 0.0, struck: float = 0.0
+                ) -> np.ndarray:
+    """``proba`` weighed by the strike evidence, renormalised (a row the evidence leaves no
+    probability keeps its own). In a row holding a strike, every class but an attack of
+    that limb counts ``struck`` times; in a row holding none, attacks count ``unstruck``
+    times (0: the evidence decides, 1: the descriptors alone do)."""
     category, limb = _kinds(classes, taxonomy)
-    keep = np.array([(category == "attack") & (limb == hit) if hit else category != "attack"
-                     for hit in strike_limbs]).reshape(len(strike_limbs), len(classes))
-    return _kept(proba, keep)
+    attack = category == "attack"
+    weight = np.array([np.where(attack & (limb == hit), 1.0, float(struck)) if hit
+                       else np.where(attack, float(unstruck), 1.0)
+                       for hit in strike_limbs]).reshape(len(strike_limbs), len(classes))
+    return _weighed(proba, weight)
 
 
 def unanswered(proba: np.ndarray, classes: Sequence[str], taxonomy: Mapping[str, Taxon],
@@ -127,10 +142,17 @@ def _kinds(classes: Sequence[str], taxonomy: Mapping[str, Taxon]) -> tuple[np.nd
 def _kept(proba: np.ndarray, keep: np.ndarray) -> np.ndarray:
     """Rows of ``proba`` restricted to ``keep`` and renormalised; a row whose kept classes
     have no probability keeps all of it."""
-    mass = np.where(keep, proba, 0.0).sum(axis=1)
-    ok = keep.any(axis=1) & (mass > 0)
+    return _weighed(proba, keep.astype(np.float64))
+
+
+def _weighed(proba: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """Rows of ``proba`` times ``weight``, renormalised; a row left no probability keeps its
+    own."""
+    weighed = proba * weight
+    mass = weighed.sum(axis=1)
+    ok = mass > 0
     out = proba.astype(np.float64, copy=True)
-    out[ok] = np.where(keep[ok], proba[ok], 0.0) / mass[ok, None]
+    out[ok] = weighed[ok] / mass[ok, None]
     return out
 
 

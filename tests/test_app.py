@@ -462,6 +462,13 @@ def test_a_suggested_label_is_shown_as_one_and_verify_makes_it_a_label(fresh):
     assert any("suggested" in m.value for m in at.markdown)
     review = at.dataframe(key="review").value
     assert "label_source" in review.columns
+    # Review next: one segment of each cluster before a second of any (pipeline.labels).
+    mine = acts[(acts["take_id"] == "synth_000") & (acts["fighter"] == "A")]
+    cluster = dict(zip(mine["start_t"].round(3), mine["cluster_id"], strict=True))
+    shown = [cluster[round(t, 3)] for t in review["start_t"]]
+    todo = mine[~mine["label_source"].isin(["human", "seed"])]
+    distinct = min(len(shown), todo["cluster_id"].nunique())
+    assert len(set(shown[:distinct])) == distinct, shown
     assert not _human(fresh).query("label == 'jab'").size
     at.button(key="verify").click().run()
     saved = _human(fresh)

@@ -47,7 +47,8 @@ def test_the_project_params_load_into_typed_frozen_sections():
     assert cfg.segment.threshold == 0.4 and cfg.segment.activity.pose_weight == 5.0
     assert cfg.segment.strikes.reach == 0.9 and cfg.segment.strikes.window_s == 0.8
     assert cfg.cluster.propagation == "spreading" and cfg.cluster.n_neighbors == 20
-    assert cfg.cluster.suggest.prior == 1.0 and cfg.cluster.evidence.answer_s == 0.2
+    assert cfg.cluster.suggest.prior == 2.0 and cfg.cluster.evidence.answer_s == 0.2
+    assert cfg.cluster.suggest.unstruck == 0.3 and cfg.cluster.suggest.struck == 0.05
     assert cfg.interactions.min_defense_confidence == 0.6 and cfg.graph.threshold == 0.6
     assert cfg.taxonomy["jab"].limb == "l_hand" and cfg.taxonomy["guard"].limb is None
     assert cfg.planner.styles["long"].beam == (12, 8, 4, 2)
@@ -80,6 +81,8 @@ def test_the_project_params_load_into_typed_frozen_sections():
     (_with("cluster.k_range", [40, 10]), r"cluster\.k_range: expected \[low, high\]"),
     (_with("cluster.propagation", "magic"), r"cluster\.propagation: expected one of spreading, knn"),
     (_with("cluster.suggest.prior", -1), r"cluster\.suggest\.prior: expected a number >= 0"),
+    (_with("cluster.suggest.struck", 2), r"cluster\.suggest\.struck: expected a number >= 0 "
+                                         r"and <= 1"),
     (_with("interactions.window.before_s", -0.1), r"interactions\.window\.before_s: expected a "
                                                   r"number >= 0"),
     (_with("interactions.contact_m", ...), r"interactions\.contact_m: missing"),

@@ -34,6 +34,30 @@ def test_the_own_strikes_decide_the_attacks():
     assert out[1, [0, 3]].sum() == 0 and out[1].sum() == pytest.approx(1)
 
 
+def test_soft_evidence_weighs_the_classes_instead_of_ruling_them_out():
+    proba = np.array([[0.2, 0.2, 0.1, 0.2, 0.1, 0.1, 0.1]] * 2)
+    out = constrained(proba, CLASSES, ["l_hand", None], TAXA, unstruck=0.5, struck=0.1)
+    # A struck row: the jab (l_hand attack) keeps its weight, every other class a tenth.
+    assert out[0, 3] / out[0, 1] == pytest.approx(0.2 / (0.1 * 0.2))
+    assert out[0, 0] / out[0, 1] == pytest.approx(1.0)  # the kick has the wrong limb
+    # An unstruck row: attacks at half their weight, the rest as they were.
+    assert out[1, 3] / out[1, 1] == pytest.approx(0.5) and out[1, 0] / out[1, 1] == 0.5
+    assert np.allclose(out.sum(axis=1), 1.0)
+    # Weights of 1 leave the forest alone.
+    assert np.allclose(constrained(proba, CLASSES, ["l_hand", None], TAXA, 1.0, 1.0), proba)
+
+
+def test_the_suggester_is_trusted_as_far_as_the_annotators_bear_it_out():
+    X = np.array([[0.0], [0.1], [1.0], [1.1]])
+    s = LabelSuggester(n_estimators=5, random_state=0).fit(X, np.array(["a", "a", "b", "b"]))
+    opinion = s.predict_proba(np.array([[0.05], [1.05], [0.0]]))
+    assert s.trust(opinion, {0: "a", 1: "b"}) == 1.0
+    assert s.trust(opinion, {0: "a", 1: "a"}) == 0.5
+    assert s.trust(opinion, {0: "b", 1: "a", 2: "b"}) == 0.0
+    # Labels it has never seen say nothing either way.
+    assert s.trust(opinion, {0: "a", 1: "mine"}) == 1.0 and s.trust(opinion, {0: "mine"}) == 0.0
+
+
 def test_a_segment_is_answered_when_an_opponent_s_attack_comes_near_it():
     segs = pd.DataFrame({"take_id": ["t"] * 5 + ["u"],
                          "fighter": ["A", "A", "B", "B", "B", "B"],

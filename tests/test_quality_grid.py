@@ -32,6 +32,9 @@ def test_one_cell_scores_every_goal(tiny):
     for k in ("hungarian_0", "hungarian_0_unsupervised", "label_accuracy_1",
               "label_accuracy_3", "pairs_found", "defense_named_right"):
         assert 0 <= cell[k] <= 1, k
+    # The goals hold on this world too (0.97, 0.99, 1.0 and 0.96 when written).
+    assert cell["label_accuracy_1"] >= 0.88 and cell["label_accuracy_3"] >= 0.93
+    assert cell["pairs_found"] >= 0.92 and cell["hungarian_0"] >= 0.85
     summary = summarise([{"seed": 5, "minutes": 0.5, "fps": 60, "seconds": 1, **cell},
                          {"seed": 6, "minutes": 0.5, "fps": 60, "seconds": 1,
                           **{**cell, "boundary_f1": 0.5, "median_delay_error_s": 0.5}}])

@@ -20,6 +20,7 @@ import streamlit as st
 from annotate_app import data as d
 from annotate_app.figure import prebuilt
 from pipeline.label_store import Edit
+from pipeline.labels import review_next
 from pipeline.skeleton import CANONICAL_JOINTS
 from pipeline.stick_figure import CANONICAL_BONE_INDEX, bar_text, pose_figure
 
@@ -123,7 +124,7 @@ def _on_row(key: str, segments: list[int]) -> None:
 state.setdefault("fighter", "A")
 fighter = state["fighter"]
 tl = lines[fighter]
-review = tl[~tl["label_source"].isin(["human", "seed"])].sort_values("confidence").head(8)
+review = review_next(tl).head(8)
 if "segment" not in state:
     state["segment"] = state.get("_segment", int(review["segment"].iloc[0]) if len(review)
                                  else 0)
