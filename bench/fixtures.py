@@ -49,12 +49,16 @@ def irregular_boxing_file(out: Path, repeats: int = 10) -> Path:
 
 
 def synthetic_tables(dest: Path, params: Mapping[str, Any], *, through: str = "graph",
-                     **synth: Any) -> Path:
+                     suggest: bool = False, **synth: Any) -> Path:
     """Synthetic takes (params' ``synth`` section with ``synth`` overriding it) and the data
     stages run on them up to ``through`` (``cluster``, ``interactions`` or ``graph``) in
-    ``dest``; returns ``dest``. The tests' small data and the feet bench's fresh seeds."""
+    ``dest``; returns ``dest``. The tests' small data and the feet bench's fresh seeds.
+    ``suggest``: the cluster stage with the label suggester, as ``make run`` has it (its
+    prior and committee shape the propagated labels; off, the tests skip training it)."""
+    from pipeline.config import config_from_document
     from pipeline.ingest import ingest
-    from pipeline.stages import run_cluster, run_features, run_interactions, run_segment
+    from pipeline.stages import run_cluster, run_features, run_interactions, run_segment, \
+        suggester_of
     from pipeline.synth.generate import generate
 
     cfg = copy.deepcopy(dict(params["synth"]))
@@ -63,8 +67,9 @@ def synthetic_tables(dest: Path, params: Mapping[str, Any], *, through: str = "g
     ingest(dest / "raw", dest / "interim")
     run_features(dest / "interim")
     run_segment(dest / "interim", dest / "labels", params["segment"])
+    suggester = suggester_of(config_from_document(params)) if suggest else None
     run_cluster(dest / "interim", dest / "labels", dest / "curated", params["cluster"],
-                params["taxonomy"])
+                params["taxonomy"], suggester)
     if through in ("interactions", "graph"):
         run_interactions(dest / "interim", dest / "curated", params["interactions"])
     if through == "graph":

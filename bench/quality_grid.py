@@ -8,6 +8,7 @@ truth with ``pipeline.metrics``. Reports every cell, the mean and the worst case
     python -m bench.quality_grid                      # the full grid, into bench/quality_grid.json
     QUALITY_SEEDS=31164 QUALITY_MINUTES=3 QUALITY_FPS=60 python -m bench.quality_grid
     QUALITY_SEEDS=763153,127998 QUALITY_OUT=/tmp/fresh.json python -m bench.quality_grid
+    QUALITY_TAKE_S=60 QUALITY_MINUTES=3 QUALITY_FPS=120 python -m bench.quality_grid  # 3 x 60 s
 """
 
 from __future__ import annotations
@@ -94,8 +95,10 @@ def _pairing(acts: pd.DataFrame, world: SyntheticWorld, cfg: Config) -> dict[str
 
 
 def quality_grid(cfg: Config, seeds: tuple[int, ...] = SEEDS, minutes: tuple[int, ...] = MINUTES,
-                 fps: tuple[int, ...] = FPS, progress: Any = print) -> dict[str, Any]:
-    """Every cell's figures, then the mean and the worst case of each and the goals met."""
+                 fps: tuple[int, ...] = FPS, progress: Any = print, take_s: float = TAKE_S
+                 ) -> dict[str, Any]:
+    """Every cell's figures, then the mean and the worst case of each and the goals met
+    (each cell's minutes cut into takes of about ``take_s``)."""
     suggester = suggester_of(cfg)
     cells = []
     for seed in seeds:
@@ -105,10 +108,10 @@ def quality_grid(cfg: Config, seeds: tuple[int, ...] = SEEDS, minutes: tuple[int
                 with tempfile.TemporaryDirectory(prefix="ringside-grid-") as tmp, \
                         warnings.catch_warnings():
                     warnings.simplefilter("ignore")
-                    takes = max(1, int(round(m * 60 / TAKE_S)))
+                    takes = max(1, int(round(m * 60 / take_s)))
                     world = synthetic_world(cfg.document["synth"], Path(tmp), seed=seed,
                                             takes=takes, seconds=m * 60 / takes, fps=rate)
-                    cell = {"seed": seed, "minutes": m, "fps": rate,
+                    cell = {"seed": seed, "minutes": m, "fps": rate, "takes": takes,
                             **score_world(cfg, world, suggester, cfg.metrics.boundary_margin_s)}
                 cell["seconds"] = round(time.perf_counter() - t0, 1)
                 cells.append(cell)
@@ -118,7 +121,7 @@ def quality_grid(cfg: Config, seeds: tuple[int, ...] = SEEDS, minutes: tuple[int
 
 
 def summarise(cells: list[dict[str, Any]]) -> dict[str, Any]:
-    keys = [k for k in cells[0] if k not in ("seed", "minutes", "fps", "seconds")]
+    keys = [k for k in cells[0] if k not in ("seed", "minutes", "fps", "takes", "seconds")]
     mean, worst = {}, {}
     for k in keys:
         vals = [c[k] for c in cells if c[k] is not None]
@@ -142,7 +145,8 @@ def main() -> None:
 
     cfg = load_config(ROOT / "params.yaml")
     result = quality_grid(cfg, _ints("QUALITY_SEEDS", SEEDS), _ints("QUALITY_MINUTES", MINUTES),
-                          _ints("QUALITY_FPS", FPS))
+                          _ints("QUALITY_FPS", FPS),
+                          take_s=float(os.environ.get("QUALITY_TAKE_S", TAKE_S)))
     out = Path(os.environ.get("QUALITY_OUT", OUT))
     out.write_text(json.dumps(result, indent=2) + "\n")
     table = Table(title="quality grid: mean and worst case")

@@ -162,7 +162,7 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
         if suggester is not None and cfg.suggest.prior > 0:
             # The repertoire's eye as a prior: a few labels per class fit it to this capture.
             # The spread gets a uniform share as the prior has one: with one label per class
-            # most rows have no labelled neighbour of their true class in reach, and a class
+            # many rows have no labelled neighbour of their true class in reach, and a class
             # the spread gives nothing could never win, however sure the repertoire is
             # (README "Quality, measured": the worst label accuracy with 1 per class). The
             # prior weighs as much as the annotators bear the suggester out: on captures

@@ -40,8 +40,8 @@ def review_next(actions: pd.DataFrame) -> pd.DataFrame:
     """The segments nobody has labelled, in the order to review them: the least confident of
     every cluster first (least confident first among them), then every cluster's second
     least confident, and so on. Ten of one doubtful kind teach the propagation one class;
-    one each of ten kinds teach it ten (README "Annotation effort": about a third fewer
-    segments reviewed to reach 95% than least confident first alone)."""
+    one each of ten kinds teach it ten (README "Annotation effort": 95% after 30 segments on
+    every seed measured, 40-60 least confident first alone)."""
     todo = actions[~actions["label_source"].isin(["human", "seed"])]
     keys = [c for c in ("take_id", "fighter", "start_t") if c in todo.columns]
     todo = todo.sort_values(["confidence", *keys], kind="stable")

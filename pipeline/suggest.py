@@ -85,7 +85,8 @@ class LabelSuggester(BaseEstimator, ClassifierMixin):
         """How far this capture's annotators bear the suggester out: the share of the
         labelled rows (``seeds``: row -> label) whose label it would give itself (0 when it
         knows none of their labels)."""
-        known = [(r, lab) for r, lab in seeds.items() if lab in set(self.classes_)]
+        classes = set(self.classes_)
+        known = [(r, lab) for r, lab in seeds.items() if lab in classes]
         if not known:
             return 0.0
         best = self.classes_[proba[[r for r, _ in known]].argmax(axis=1)]
