@@ -154,6 +154,21 @@ def test_sides_and_performers_alternate_over_four_bouts():
     assert seen == {("A", "A", "B"), ("B", "B", "A"), ("A", "B", "A"), ("B", "A", "B")}
 
 
+def test_the_rules_favour_neither_side(data):
+    # A bout seen from the other corner (each fighter keeps its style, its performer's
+    # actions and the seed; only the sides swap) is the same bout: what a side wins in the
+    # experiments is the seeds' and the performers' doing, not the rules'.
+    cfg = PARAMS["planner"]
+    here = play(BoutSpec("m0", "long", "short", 8.0, 40, ("A", "B")), data / "curated",
+                cfg).summary
+    there = play(BoutSpec("m1", "short", "long", 8.0, 40, ("B", "A")), data / "curated",
+                 cfg).summary
+    swap = {"A": "B", "B": "A"}
+    for key in ("hits", "defenses", "counters", "attacks"):
+        assert there[key] == {swap[f]: v for f, v in here[key].items()}, key
+    assert sum(here["attacks"].values()) > 0
+
+
 def test_minimax_and_alphabeta_give_the_identical_bout(data):
     cfg = PARAMS["planner"]
     spec = BoutSpec("mm", "short", "short", 5.0, 11)
