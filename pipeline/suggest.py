@@ -64,12 +64,6 @@ class LabelSuggester(BaseEstimator, ClassifierMixin):
             proba = constrained(proba, self.classes_, strike_limbs, taxonomy, unstruck, struck)
         return proba
 
-    def suggest(self, X: np.ndarray, strike_limbs: Sequence[str | None] | None = None,
-                taxonomy: Mapping[str, Taxon] | None = None, unstruck: float = 0.0,
-                struck: float = 0.0) -> tuple[list[str], np.ndarray]:
-        """(label, confidence) for every row of ``X`` (see ``proba``)."""
-        return best_of(self.proba(X, strike_limbs, taxonomy, unstruck, struck), self.classes_)
-
     def prior(self, proba: np.ndarray, classes: Sequence[str] | np.ndarray, weight: float
               ) -> np.ndarray:
         """Per row, a factor for each of ``classes`` (the labelled classes): the suggester's
@@ -131,19 +125,13 @@ def unanswered(proba: np.ndarray, classes: Sequence[str], taxonomy: Mapping[str,
     category, _ = _kinds(classes, taxonomy)
     answer = np.isin(category, ("defense", "reaction"))
     keep = np.array([np.ones_like(answer) if a else ~answer for a in answering])
-    return _kept(proba, keep.reshape(len(answering), len(classes)))
+    return _weighed(proba, keep.reshape(len(answering), len(classes)).astype(np.float64))
 
 
 def _kinds(classes: Sequence[str], taxonomy: Mapping[str, Taxon]) -> tuple[np.ndarray, np.ndarray]:
     category = np.array([taxonomy[c].category if c in taxonomy else "" for c in classes])
     limb = np.array([(taxonomy[c].limb or "") if c in taxonomy else "" for c in classes])
     return category, limb
-
-
-def _kept(proba: np.ndarray, keep: np.ndarray) -> np.ndarray:
-    """Rows of ``proba`` restricted to ``keep`` and renormalised; a row whose kept classes
-    have no probability keeps all of it."""
-    return _weighed(proba, keep.astype(np.float64))
 
 
 def _weighed(proba: np.ndarray, weight: np.ndarray) -> np.ndarray:
