@@ -292,17 +292,26 @@ experiments:
   bouts: 40                # per matchup and per point of the horizon curve; sides alternate
   seconds: 30
   seed: 1000
+  # Whose actions the two fighters play, alternating every second bout: same (both play A's,
+  # then both B's) or crossed (one A's and one B's, then swapped). Crossed, the fighter with
+  # performer A's actions out-hit in 95% of infighter pairs and 83% of long pairs whatever
+  # the styles (A's strikes land sooner); same keeps that edge out of every style comparison.
+  performers: same
   matchups:
     short_vs_short: [short, short]
     long_vs_short: [long, short]
     long_vs_long: [long, long]
     outboxer_vs_infighter: [outboxer, infighter]
     infighter_vs_infighter: [infighter, infighter]
-  # The horizon curve: horizon_style (its beam unchanged) at each horizon against the 1-s
-  # style; horizon_style short: the two differ in the horizon alone.
+  # The horizon curve: horizon_style at each horizon against horizon_against at
+  # horizon_against_s, both with horizon_style's beam: the two differ in the horizon alone
+  # (the 1-s point is a mirror matchup). The long style's beam: with the short style's
+  # [6, 4, 2, 2] the tail is width 2 from the third decision on and the curve is flatter
+  # (README "Foresight, measured").
   horizons: [0.5, 1.0, 1.5, 2.0, 2.5, 3.0]
-  horizon_style: short
-  horizon_against: short
+  horizon_style: long
+  horizon_against: long
+  horizon_against_s: 1.0
 
 # Writing a bout's motion (planner/export.py) after the clips are stitched.
 export:

@@ -57,8 +57,7 @@ def synthetic_tables(dest: Path, params: Mapping[str, Any], *, through: str = "g
     prior and committee shape the propagated labels; off, the tests skip training it)."""
     from pipeline.config import config_from_document
     from pipeline.ingest import ingest
-    from pipeline.stages import run_cluster, run_features, run_interactions, run_segment, \
-        suggester_of
+    from pipeline.stages import run_cluster, run_features, run_interactions, run_segment, suggester_of
     from pipeline.synth.generate import generate
 
     cfg = copy.deepcopy(dict(params["synth"]))

@@ -306,10 +306,14 @@ class ExperimentsConfig:
     seconds: float = bounds(gt=0, le=3600)
     seed: int = bounds(ge=0)
     matchups: dict[str, tuple[str, str]]
-    # The horizon curve: horizon_style at each horizon against horizon_against.
+    # Whose actions the two fighters play: one performer's for both (A's, then B's) or crossed.
+    performers: Literal["same", "crossed"] = "same"
+    # The horizon curve: horizon_style at each horizon against horizon_against (at
+    # horizon_against_s when given, its beam unchanged).
     horizons: tuple[float, ...] | None = bounds(gt=0, optional=True)
     horizon_style: str | None = None
     horizon_against: str | None = None
+    horizon_against_s: float | None = bounds(gt=0, optional=True)
 
 
 @dataclass(frozen=True)

@@ -221,12 +221,24 @@ def _hits_after_step(table: pd.DataFrame) -> dict[str, int]:
     return out
 
 
-def alternation(k: int) -> tuple[str, str]:
+PERFORMER_DESIGNS = ("same", "crossed")
+
+
+def alternation(k: int, performers: str = "same") -> tuple[str, str]:
     """Bout ``k`` of a group: the side of the first style, and whose actions sides A and B
-    play. Both alternate, the performers every second bout, so over four bouts each style
-    fights on each side with each performer's actions (issue #17's cause (d): the two
-    performers' strikes land at different times)."""
-    return ("A" if k % 2 == 0 else "B"), (("A", "B") if k % 4 < 2 else ("B", "A"))
+    play. The side alternates every bout, the performers every second bout, so over four
+    bouts each style fights on each side in each performer's bouts. ``same``: both fighters
+    play one performer's actions (A's, then B's), so neither has the other's edge;
+    ``crossed``: each plays a different performer's, swapped every second bout (issue #17's
+    cause (d): performer A's strikes land sooner, and in crossed same-style bouts the fighter
+    playing A's actions out-hit in up to 95%)."""
+    if performers not in PERFORMER_DESIGNS:
+        raise ValueError(f"experiments.performers: expected one of {', '.join(PERFORMER_DESIGNS)}, "
+                         f"found {performers!r}")
+    first = "A" if k % 2 == 0 else "B"
+    if performers == "same":
+        return first, (("A", "A") if k % 4 < 2 else ("B", "B"))
+    return first, (("A", "B") if k % 4 < 2 else ("B", "A"))
 
 
 def horizon_styles(params: Mapping[str, Any]) -> dict[str, float]:
@@ -234,6 +246,16 @@ def horizon_styles(params: Mapping[str, Any]) -> dict[str, float]:
     of ``experiments.horizons``, everything else (the beam too) unchanged."""
     ex = params["experiments"]
     return {f"{ex['horizon_style']}_{h:g}s": float(h) for h in ex.get("horizons") or ()}
+
+
+def horizon_opponent(params: Mapping[str, Any]) -> tuple[str, float | None]:
+    """The curve's fixed opponent: ``experiments.horizon_against``, at
+    ``experiments.horizon_against_s`` when given (its beam unchanged), as a style name and
+    that horizon (None: the style's own)."""
+    ex = params["experiments"]
+    h = ex.get("horizon_against_s")
+    name = str(ex["horizon_against"])
+    return (f"{name}_against_{float(h):g}s", float(h)) if h is not None else (name, None)
 
 
 def experiment_jobs(curated: Path, params: Mapping[str, Any], engine: str = "compiled",
@@ -249,7 +271,11 @@ def experiment_jobs(curated: Path, params: Mapping[str, Any], engine: str = "com
         base = cfg["styles"][ex["horizon_style"]]
         cfg["styles"] = {**cfg["styles"], **{name: {**base, "horizon_s": h}
                                              for name, h in curve.items()}}
-        groups.update({f"horizon_{name}": (name, str(ex["horizon_against"])) for name in curve})
+        against, h_against = horizon_opponent(params)
+        if h_against is not None:
+            cfg["styles"][against] = {**cfg["styles"][str(ex["horizon_against"])],
+                                      "horizon_s": h_against}
+        groups.update({f"horizon_{name}": (name, against) for name in curve})
     for a, b in groups.values():
         style(cfg, a), style(cfg, b)  # unknown styles fail before any bout is played
     feet = (str(raw), float(params["graph"]["blend_s"]),
@@ -257,7 +283,7 @@ def experiment_jobs(curated: Path, params: Mapping[str, Any], engine: str = "com
     jobs_list, names, of = [], [], []
     for name, (a, b) in groups.items():
         for k in range(n):
-            first, performers = alternation(k)
+            first, performers = alternation(k, str(ex.get("performers", "same")))
             sa, sb = (a, b) if first == "A" else (b, a)
             spec = BoutSpec(f"{name}_{k:02d}", sa, sb, seconds, seed0 + k, performers)
             # The feet are measured on the matchups only: stitching costs more than planning.
@@ -291,7 +317,7 @@ def run_experiments(curated: Path, params: Mapping[str, Any], jobs: int = 1,
     report = {"bouts_per_matchup": int(ex["bouts"]), "seconds": float(ex["seconds"]),
               "matchups": matchups, "claims": claims(matchups, int(ex["seed"]))}
     if curve:
-        report["horizon_curve"] = {**horizon_curve(curve), "against": ex["horizon_against"],
+        report["horizon_curve"] = {**horizon_curve(curve), "against": horizon_opponent(params)[0],
                                    "style": ex["horizon_style"],
                                    "points": {f"{h:g}": table[f"horizon_{n}"]
                                               for n, h in horizon_styles(params).items()}}

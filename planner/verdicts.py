@@ -3,7 +3,8 @@ Wilson intervals, permutation tests, and the verdict on each claim.
 
 Inputs are the per-bout records ``planner.bouts`` makes (two fighters per bout, listed by
 style slot: ``first`` is the matchup's first style, on side A in even bouts and B in odd
-ones; sides A and B play performer A's and B's actions, swapped every second pair of bouts).
+ones; ``performers`` says whose actions sides A and B play: one performer's for both, A's
+and B's in turn, or crossed, swapped every second pair of bouts).
 Everything here is a pure function of those records (and the seed of the permutation tests),
 so the same bouts give the same report bytes.
 """
@@ -65,9 +66,16 @@ def aggregate(styles: Sequence[str], bouts: list[dict[str, Any]]) -> dict[str, A
     first_a = np.array([b["first_side"] == "A" for b in bouts])
     a_hits = np.where(first_a, h[:, 0], h[:, 1])
     b_hits = np.where(first_a, h[:, 1], h[:, 0])
-    # Whose actions side A played (the performers alternate too): performer A's fighter.
-    perf_a = np.array([tuple(b.get("performers", "AB"))[0] == "A" for b in bouts])
+    # Whose actions each side played: the first style's performer, and whether the bout was
+    # crossed (the two sides playing different performers) or the same performer's for both.
+    perfs = [tuple(b.get("performers", "AB")) for b in bouts]
+    first_perf = np.array([p["AB".index(b["first_side"])] for p, b in zip(perfs, bouts,
+                                                                          strict=True)])
+    crossed = np.array([p[0] != p[1] for p in perfs])
+    perf_a = np.array([p[0] == "A" for p in perfs])
     pa_hits, pb_hits = np.where(perf_a, a_hits, b_hits), np.where(perf_a, b_hits, a_hits)
+    first_wins = h[:, 0] > h[:, 1]
+    decided = int((a_hits != b_hits).sum())
     out = {
         "styles": list(styles), "bouts": n, "label": f"{styles[0]} vs {styles[1]}",
         "hits_mean": [_r(x) for x in h.mean(axis=0)],
@@ -79,12 +87,22 @@ def aggregate(styles: Sequence[str], bouts: list[dict[str, Any]]) -> dict[str, A
         "hits_per_bout": mean_ci(h.sum(axis=1)),
         "defenses_per_bout": mean_ci(d.sum(axis=1)),
         # Shares of bouts (Wilson): the first style out-hits, side A out-hits, side B does.
-        "first_outhits": wilson(int((h[:, 0] > h[:, 1]).sum()), n),
+        "first_outhits": wilson(int(first_wins.sum()), n),
         "a_outhits": wilson(int((a_hits > b_hits).sum()), n),
         "b_outhits": wilson(int((b_hits > a_hits).sum()), n),
-        # ... and the fighter playing performer A's actions out-hits performer B's, or B's A's.
-        "performer_a_outhits": wilson(int((pa_hits > pb_hits).sum()), n),
-        "performer_b_outhits": wilson(int((pb_hits > pa_hits).sum()), n),
+        "ties": wilson(int((a_hits == b_hits).sum()), n),
+        # Of the bouts a side wins (ties are no side's): the sides' evenness (claim 5).
+        "a_outhits_decided": wilson(int((a_hits > b_hits).sum()), decided),
+        "b_outhits_decided": wilson(int((b_hits > a_hits).sum()), decided),
+        # The first style out-hits in the bouts where it played performer A's / B's actions.
+        "first_outhits_by_performer": {
+            p: wilson(int(first_wins[first_perf == p].sum()), int((first_perf == p).sum()))
+            for p in sorted(set(first_perf.tolist()))},
+        # Crossed bouts only: the fighter playing performer A's actions out-hits B's, or B's A's.
+        **({"performer_a_outhits": wilson(int((pa_hits > pb_hits)[crossed].sum()),
+                                          int(crossed.sum())),
+            "performer_b_outhits": wilson(int((pb_hits > pa_hits)[crossed].sum()),
+                                          int(crossed.sum()))} if crossed.any() else {}),
         "first_hits_after_step": wilson(int(after[:, 0].sum()), int(h[:, 0].sum())),
         "mean_distance_m": mean_ci([b["mean_distance_m"] for b in bouts]),
         "nodes_per_bout": round(float(np.mean([b["nodes"] for b in bouts]))),
@@ -141,17 +159,20 @@ def claims(t: Mapping[str, Any], seed: int) -> dict[str, Any]:
             "verdict": f"outboxer vs infighter >= 0.1 m further apart than infighter vs "
                        f"infighter; most outboxer hits within {STEP_IN_S:g} s of a step forward"}
     if same:
-        # The performers' shares are reported beside, not judged: sides alternate performers,
-        # so a performer's edge (its strikes land sooner) shows there, not on a side.
-        sides = {k: {"a_outhits": m["a_outhits"], "b_outhits": m["b_outhits"],
-                     **{w: m[w] for w in ("performer_a_outhits", "performer_b_outhits")
-                        if w in m}}
+        # Judged on the bouts a side wins: a tie is neither side's, and with a fifth of the
+        # bouts tied (same-style bouts of one performer's actions) no side could reach 40%.
+        # The shares of all bouts and the performers' shares are reported beside.
+        sides = {k: {w: m[w] for w in ("a_outhits_decided", "b_outhits_decided", "a_outhits",
+                                        "b_outhits", "ties", "first_outhits_by_performer",
+                                        "performer_a_outhits", "performer_b_outhits")
+                     if w in m}
                  for k, m in same.items()}
         out["5_same_style_sides_even"] = {
             "matchups": sides,
             "holds": all(0.4 <= s[w][0] <= 0.6 for s in sides.values()
-                         for w in ("a_outhits", "b_outhits")),
-            "verdict": "in every same-style matchup each side out-hits in 40-60% of bouts"}
+                         for w in ("a_outhits_decided", "b_outhits_decided")),
+            "verdict": "in every same-style matchup each side out-hits in 40-60% of the bouts "
+                       "a side wins (ties apart)"}
     return out
 
 

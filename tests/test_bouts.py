@@ -17,7 +17,15 @@ from typer.testing import CliRunner
 from pipeline.bvh import Motion, read_bvh
 from pipeline.cli import app
 from pipeline.schemas import BOUT_SCHEMA
-from planner.bouts import BoutSpec, alternation, bout_specs, play, run_experiments, write_bout
+from planner.bouts import (
+    BoutSpec,
+    alternation,
+    bout_specs,
+    experiment_jobs,
+    play,
+    run_experiments,
+    write_bout,
+)
 from planner.export import FADE_SPEED_MPS, _fade_frames, load_source, pick_clips, stitch
 from planner.library import load_library
 
@@ -145,13 +153,19 @@ def test_swapped_performers_play_each_others_actions_and_clips(data, tmp_path):
 
 
 def test_sides_and_performers_alternate_over_four_bouts():
-    seen = set()
-    for k in range(4):
-        first, performers = alternation(k)
-        second = "B" if first == "A" else "A"
-        # (the first style's side, whose actions it plays, whose its opponent plays)
-        seen.add((first, performers["AB".index(first)], performers["AB".index(second)]))
-    assert seen == {("A", "A", "B"), ("B", "B", "A"), ("A", "B", "A"), ("B", "A", "B")}
+    for design, expected in (("same", {("A", "A", "A"), ("B", "A", "A"), ("A", "B", "B"),
+                                       ("B", "B", "B")}),
+                             ("crossed", {("A", "A", "B"), ("B", "B", "A"), ("A", "B", "A"),
+                                          ("B", "A", "B")})):
+        seen = set()
+        for k in range(4):
+            first, performers = alternation(k, design)
+            second = "B" if first == "A" else "A"
+            # (the first style's side, whose actions it plays, whose its opponent plays)
+            seen.add((first, performers["AB".index(first)], performers["AB".index(second)]))
+        assert seen == expected, design
+    with pytest.raises(ValueError, match="experiments.performers: expected one of same, crossed"):
+        alternation(0, "mixed")
 
 
 def test_the_rules_favour_neither_side(data):
@@ -329,9 +343,10 @@ def test_experiments_report_each_matchup_and_the_claims(data):
     assert set(report["matchups"]) == set(PARAMS["experiments"]["matchups"])
     for m in report["matchups"].values():
         assert m["bouts"] == 2 and len(m["per_bout"]) == 2
-        # sides alternate between bouts, in same-style matchups too (performers every second)
+        # sides alternate between bouts, in same-style matchups too (performers every second;
+        # both fighters play one performer's actions)
         assert [b["first_side"] for b in m["per_bout"]] == ["A", "B"]
-        assert [b["performers"] for b in m["per_bout"]] == [["A", "B"], ["A", "B"]]
+        assert [b["performers"] for b in m["per_bout"]] == [["A", "A"], ["A", "A"]]
         share, lo, hi = m["first_outhits"]
         assert lo <= share <= hi and 0 <= lo and hi <= 1
         mean, lo, hi = m["hits_per_bout"]
@@ -342,7 +357,16 @@ def test_experiments_report_each_matchup_and_the_claims(data):
                                      "5_same_style_sides_even", "6_horizon_pays"}
     assert all(isinstance(c["holds"], bool) and c["verdict"] for c in report["claims"].values())
     curve = report["horizon_curve"]
-    assert curve["horizons_s"] == [0.5, 1.5] and curve["against"] == "short"
+    # the opponent: the curve's style at horizon_against_s, its beam unchanged
+    ex = PARAMS["experiments"]
+    assert curve["horizons_s"] == [0.5, 1.5] and curve["style"] == ex["horizon_style"]
+    assert curve["against"] == f"{ex['horizon_against']}_against_{ex['horizon_against_s']:g}s"
+    jobs, _, groups = experiment_jobs(data / "curated", params)
+    spec, _, cfg, styles = jobs[groups.index("horizon_long_1.5s")][:4]
+    assert styles == ("long_1.5s", curve["against"])
+    long = PARAMS["planner"]["styles"]["long"]
+    assert cfg["styles"][curve["against"]] == {**long, "horizon_s": 1.0}
+    assert cfg["styles"]["long_1.5s"] == {**long, "horizon_s": 1.5}
     assert len(curve["points"]["1.5"]["per_bout"]) == 2
     again = run_experiments(data / "curated", params, jobs=1)
     assert again == report  # the same bouts whatever the number of processes

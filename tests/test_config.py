@@ -74,6 +74,10 @@ def test_the_project_params_load_into_typed_frozen_sections():
                                                 r"expected, ignore"),
     (_with("experiments.horizon_style", "brawler"), r"experiments\.horizon_style: expected one "
                                                     r"of the styles"),
+    (_with("experiments.performers", "mixed"), r"experiments\.performers: expected one of "
+                                               r"same, crossed"),
+    (_with("experiments.horizon_against_s", 0), r"experiments\.horizon_against_s: expected a "
+                                                r"number > 0"),
     (_with("cluster.n_clusters", 100000), r"cluster\.n_clusters: expected a whole number >= 2 "
                                           r"and <= 500 or one of auto"),
     (_with("cluster.n_clusters", 0), r"cluster\.n_clusters: expected"),

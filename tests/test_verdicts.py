@@ -47,9 +47,45 @@ def test_claims_read_the_figures_they_name():
     # short vs short: A's 6 against B's 5 or 6, sides alternating: neither side 40-60%
     sides = got["5_same_style_sides_even"]["matchups"]["short_vs_short"]
     assert sides["a_outhits"][0] == 0.5 and sides["b_outhits"][0] == 0.0
+    assert sides["ties"][0] == 0.5 and sides["a_outhits_decided"][0] == 1.0
     assert not got["5_same_style_sides_even"]["holds"]
     weak = aggregate(("long", "short"), [_bout(k, (3, 2), (3, 1), (2, 0)) for k in range(n)])
     assert not claims({**table, "long_vs_short": weak}, 1)["2_long_beats_short"]["holds"]
+
+
+def test_sides_are_judged_on_the_bouts_a_side_wins():
+    # side A wins bouts 0, 1 (of every 4), side B bout 2, bout 3 is a tie: A and B out-hit in
+    # 50% and 25% of all bouts, but A wins two thirds of the decided ones: uneven.
+    def hits(k):
+        return [(5, 3), (3, 5), (3, 5), (4, 4)][k % 4]  # per slot; slot 0 on A in even bouts
+
+    uneven = aggregate(("short", "short"), [_bout(k, hits(k)) for k in range(40)])
+    assert uneven["a_outhits"][0] == 0.5 and uneven["b_outhits"][0] == 0.25
+    assert uneven["a_outhits_decided"][0] == pytest.approx(0.667, abs=1e-3)
+    assert not claims({"short_vs_short": uneven}, 1)["5_same_style_sides_even"]["holds"]
+    # a quarter of the bouts tied and the rest split evenly: even, though no side reaches 40%
+    cycle = [(5, 3), (5, 3), (4, 4), (5, 3), (5, 3), (3, 5), (4, 4), (5, 3)]  # A B - B A A - B
+    tied = aggregate(("short", "short"), [_bout(k, cycle[k % 8]) for k in range(40)])
+    assert tied["a_outhits"][0] == 0.375 and tied["ties"][0] == 0.25
+    assert tied["a_outhits_decided"][0] == 0.5
+    assert claims({"short_vs_short": tied}, 1)["5_same_style_sides_even"]["holds"]
+
+
+def test_shares_are_kept_per_performer_and_crossed_bouts_apart():
+    def bout(k, performers, hits):
+        return {**_bout(k, hits), "performers": list(performers)}
+
+    # the first style wins every bout of performer A's actions and none of B's
+    same = aggregate(("x", "y"), [bout(k, "AA" if k % 4 < 2 else "BB", (3, 1) if k % 4 < 2
+                                       else (1, 3)) for k in range(8)])
+    assert same["first_outhits_by_performer"] == {"A": [1.0, 0.51, 1.0],  # 4 of 4, Wilson
+                                                  "B": [0.0, 0.0, 0.49]}
+    assert "performer_a_outhits" not in same  # no bout was crossed
+    # crossed: side A plays A's actions in bouts 0, 1 and B's in 2, 3; the fighter with A's wins
+    crossed = aggregate(("x", "x"), [bout(k, "AB" if k % 4 < 2 else "BA",
+                                          (3, 1) if k % 4 in (0, 3) else (1, 3))
+                                     for k in range(8)])
+    assert crossed["performer_a_outhits"][0] == 1.0 and crossed["a_outhits"][0] == 0.5
 
 
 def test_horizon_curve_must_rise_and_end_high():
