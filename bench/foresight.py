@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import functools
 import json
 from pathlib import Path
 from typing import Any
@@ -31,11 +30,10 @@ import yaml
 
 from pipeline.executor import map_jobs
 from planner.bout import run_bout
-from planner.bouts import BoutSpec, alternation
+from planner.bouts import BoutSpec, _library, alternation
 from planner.compiled import CompiledPlanner
 from planner.decide import Decision
 from planner.game import SIDES, BoutGame, Move, State
-from planner.library import load_library
 from planner.search import Budget, Searcher
 from planner.styles import load_rules, style
 from planner.verdicts import wilson
@@ -89,11 +87,6 @@ class NestedDecider:
         st = r.stats
         return r.move, Decision(SIDES[side], state.t, r.move.label, r.value, st.nodes,
                                 st.cutoffs, st.table_hits, st.depth, st.complete, st.seconds)
-
-
-@functools.lru_cache(maxsize=4)
-def _library(curated: str) -> Any:
-    return load_library(Path(curated))  # once per process: every bout reads the same tables
 
 
 def _one(job: Job) -> dict[str, Any]:
