@@ -228,8 +228,12 @@ planner:
   # answers (offense_defense delay_p10_s of the answers that worked) are 0.03-0.09 s.
   perception_s: 0.05
   counter_s: 1.0           # an attack this soon after its fighter's successful defense counters
-  # How a style models its opponent: own (its own beam at every decision ahead) or theirs
-  # (the opponent's beam at the opponent's decisions). The horizon is always the decider's.
+  # How a style models its opponent: own (its own beam at every decision ahead), theirs
+  # (the opponent's beam at the opponent's decisions) or nested (a fighter who looks further
+  # ahead than its opponent plays out the opponent's own search, horizon and beam, at each
+  # of the opponent's decisions; the other fighter models as own). The decider's horizon
+  # ends every line. nested costs the experiments six times the time and did not lift the
+  # horizon curve (README "Foresight, measured"), so own stays.
   opponent_model: own
   # How the planner models a strike's outcome: threshold (it lands, and cuts, when its chance
   # is >= land_threshold) or chance (inside chance_band the search takes the expected value

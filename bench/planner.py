@@ -128,10 +128,30 @@ def decision_medians(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any],
 
 
 def _bout(lib: ActionLibrary, rules: Rules, st: Style, seconds: float, seed: int,
-          search: str = "alphabeta", engine: str = "compiled") -> tuple[Bout, float]:
+          search: str = "alphabeta", engine: str = "compiled",
+          other: Style | None = None) -> tuple[Bout, float]:
     t0 = time.perf_counter()
-    bout = run_bout(lib, (st, st), rules, seconds, seed, search=search, engine=engine)
+    bout = run_bout(lib, (st, other or st), rules, seconds, seed, search=search,
+                    engine=engine)
     return bout, time.perf_counter() - t0
+
+
+def nested_cost(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any],
+                runs: int) -> dict[str, Any]:
+    """A 20-s bout of the long style at 3 s against it at 1 s (the horizon curve's last
+    point), its opponent modelled as ``own`` and as ``nested`` (the 3-s fighter plays out
+    the 1-s one's own search at each of its decisions), runs alternating: wall seconds
+    (medians) and their ratio."""
+    far, near = _with(style(cfg, "long"), 3.0), _with(style(cfg, "long"), 1.0)
+    times: dict[str, list[float]] = {"own": [], "nested": []}
+    for k in range(runs):
+        for model in times:
+            times[model].append(_bout(lib, dataclasses.replace(rules, opponent_model=model),
+                                      far, 20.0, 200 + k, other=near)[1])
+    med = {m: statistics.median(t) for m, t in times.items()}
+    return {"bout_20s_3s_vs_1s_own_s": round(med["own"], 3),
+            "bout_20s_3s_vs_1s_nested_s": round(med["nested"], 3),
+            "nested_over_own": round(med["nested"] / med["own"], 2)}
 
 
 def bout_shares(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any]) -> dict[str, Any]:
@@ -218,6 +238,7 @@ def bench_bouts(runs: int, curated: Path) -> dict[str, Any]:
         out[f"ms_per_boxer_frame_{tag}"] = round(
             1000 * statistics.median(search_s) / (60.0 * FRAME_HZ * 2), 4)
     out["bout_goal_s"] = 6.0
+    out.update(nested_cost(lib, rules, cfg, 3))
     out["lee_lee_2004_ms_per_boxer_frame"] = LEE_LEE_MS
     ref_bout, ref_s = _bout(lib, rules, style(cfg, "long"), 60.0, 100, engine="reference")
     out["bout_60s_long_long_beam_reference_s"] = round(ref_s, 3)

@@ -265,7 +265,7 @@ class PlannerConfig:
     land_threshold: float = bounds(gt=0, le=1)
     perception_s: float = bounds(ge=0, le=1)
     counter_s: float = bounds(gt=0, le=10)
-    opponent_model: Literal["own", "theirs"]
+    opponent_model: Literal["own", "theirs", "nested"]
     landing_model: Literal["threshold", "chance"]
     horizon_strikes: Literal["expected", "ignore"]
     half_life_s: float = bounds(ge=0, le=60)

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from planner.decide import Decider, Decision, make_planner
+from planner.decide import Decision, make_planner
 from planner.game import CARRY_ON, SIDES, Body, BoutGame, State, answering
 from planner.library import ActionLibrary
 from planner.styles import Rules, Style
@@ -102,14 +102,13 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
              seconds: float, seed: int, *, search: str = "alphabeta",
              bout_id: str = "bout", start_distance: float | None = None,
              engine: str = "compiled", performers: tuple[str, str] = SIDES,
-             progress: Callable[[float], None] | None = None,
-             decider: Decider | None = None, drawn: bool = True) -> Bout:
+             progress: Callable[[float], None] | None = None, drawn: bool = True) -> Bout:
     """Plan a ``seconds``-long bout between ``styles`` (A's, B's) with the bout's ``seed``;
     sides A and B play ``performers``' actions (the curated tables' fighters); either
     ``engine`` (planner.decide.ENGINES) plans the same bout; ``progress`` gets the bout time
-    reached after every decision. For measurements (bench.foresight): ``decider`` plans in
-    place of the engine's planner; ``drawn`` false lands a strike exactly when its chance
-    reaches ``land_threshold`` (the planner's threshold model) instead of drawing it."""
+    reached after every decision. For measurements (bench.foresight): ``drawn`` false lands a
+    strike exactly when its chance reaches ``land_threshold`` (the planner's threshold model)
+    instead of drawing it."""
     if not seconds > 0:
         raise ValueError(f"a bout needs seconds > 0, got {seconds!r}")
     performers = (str(performers[0]), str(performers[1]))
@@ -117,7 +116,7 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
     world = _World(library, styles, rules, performers, rng=rng)
     if not drawn:
         world.outcome = lambda p: bool(p >= rules.land_threshold)
-    planner = decider or make_planner(library, styles, rules, search, engine, performers)
+    planner = make_planner(library, styles, rules, search, engine, performers)
     distance = float(rng.uniform(1.0, 1.4)) if start_distance is None else start_distance
     state = world.start(distance)
     steps: dict[int, list[Step]] = {0: [], 1: []}

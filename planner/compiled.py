@@ -21,7 +21,7 @@ from planner.library import ActionLibrary
 from planner.packed import pack_game, pack_state
 from planner.styles import Rules, Style
 
-_MAX_DEPTH = 64  # decisions, as the reference
+_MAX_DEPTH = kernel.MAX_DEPTH  # decisions, as the reference
 _PLIES = 2 * _MAX_DEPTH + 2  # decisions and the chance nodes between them
 
 
@@ -57,25 +57,27 @@ class CompiledPlanner:
         self.packed = pack_game(self.model)
         self._g = self.packed.arrays
         n, m, width = len(self.packed.labels), self.packed.successors.shape[2], self.packed.width
-        self._stack = np.zeros((_PLIES, width))
         m += 1  # the last candidate slot of each ply is carrying on (an answer decision)
         self._carry = m - 1
-        self._w = (self._stack, np.zeros((_PLIES, m, kernel.N_CAND)),
-                   np.zeros((_PLIES, kernel.N_META)), np.zeros((_PLIES, m), dtype=np.int64),
-                   np.zeros((_PLIES, m), dtype=np.int64), np.zeros(2 * m, dtype=np.bool_),
-                   np.zeros(1, dtype=np.int64), np.zeros(width))
+        self._w = _work(width, m)
+        self._stack = self._w[0]
         size = 1 << max(int(rules.table_entries) - 1, 1).bit_length()  # a power of two
         # Two tables, used in turn: a decision searches in one and reads the other, the
         # previous decision's, for hints (its best moves, tried first). Generations start at
         # -1 so that nothing is a hint before the first decision.
-        self._tables = tuple((np.zeros(size, dtype=np.uint64), np.full(size, -1, dtype=np.int64),
-                              np.zeros(size, dtype=np.int64), np.zeros(size),
-                              np.zeros(size, dtype=np.int64), np.zeros(size, dtype=np.int64),
-                              np.zeros(size, dtype=np.int64)) for _ in range(2))
+        self._tables = (_table(size), _table(size))
         self._ctr = np.zeros(kernel.N_COUNTERS, dtype=np.int64)
-        self._frames = (np.zeros((_PLIES, 6)), np.zeros((_PLIES, 6), dtype=np.int64),
-                        np.zeros(_PLIES, dtype=np.uint64))
+        self._frames = _frames()
         self._n = n
+        self._deepen, self._minimax = kernel.deepen, kernel.minimax
+        if rules.opponent_model == "nested":
+            # The replies' own search: its buffers, one table (no hints), its budget.
+            budget = rules.budget_nodes if rules.budget_nodes > 0 else 2**62
+            ctl = np.array([0.0, 0.0, math.inf, 0.0, budget, float(deepens(rules))])
+            self._w = (*self._w, (_work(width, m), _table(size), ctl,
+                                  np.zeros(kernel.N_COUNTERS, dtype=np.int64), _frames(),
+                                  np.zeros(7)))
+            self._deepen, self._minimax = kernel.deepen_nested, kernel.minimax_nested
 
     def run(self, state: State, *, search: str | None = None, deepening: bool | None = None,
             use_table: bool = True, nodes: int | None = None,
@@ -102,12 +104,12 @@ class CompiledPlanner:
         budget = self.rules.budget_nodes if nodes is None else nodes
         ctr[kernel.N_BUDGET] = budget if budget > 0 else 2**62
         if search == "minimax":
-            value = kernel.minimax(self._w, self._g, ctl, ctr, self._frames, _MAX_DEPTH)
+            value = self._minimax(self._w, self._g, ctl, ctr, self._frames, _MAX_DEPTH)
             return Outcome(value, self._label(side, int(self._w[6][0])), int(ctr[kernel.N_NODES]),
                            0, 0, int(ctr[kernel.N_DEEPEST]), True, time.perf_counter() - t0)
         out = np.zeros(7)
         table, previous = self._tables[gen % 2], self._tables[(gen - 1) % 2]
-        done = kernel.deepen(self._w, self._g, table, previous, ctl, ctr, self._frames, out,
+        done = self._deepen(self._w, self._g, table, previous, ctl, ctr, self._frames, out,
                              _MAX_DEPTH, deepening)
         seconds_used = time.perf_counter() - t0
         if not done and not deepening:  # as the reference: the deepest search that fits
@@ -137,3 +139,26 @@ class CompiledPlanner:
         return move, Decision(SIDES[BoutGame.side(state)], state.t, result.label, result.value,
                               result.nodes, result.cutoffs, result.table_hits, result.depth,
                               result.complete, result.seconds)
+
+
+def _work(width: int, m: int) -> tuple[np.ndarray, ...]:
+    """One search's buffers: a state per ply, its candidates, its decision's facts, the moves
+    kept and their order, the screen's flags, the chosen move, a key's scratch row."""
+    return (np.zeros((_PLIES, width)), np.zeros((_PLIES, m, kernel.N_CAND)),
+            np.zeros((_PLIES, kernel.N_META)), np.zeros((_PLIES, m), dtype=np.int64),
+            np.zeros((_PLIES, m), dtype=np.int64), np.zeros(2 * m, dtype=np.bool_),
+            np.zeros(1, dtype=np.int64), np.zeros(width))
+
+
+def _table(size: int) -> tuple[np.ndarray, ...]:
+    """A transposition table of ``size`` slots: keys, generations (-1: none yet), depths,
+    values, flags, best positions, best candidates."""
+    return (np.zeros(size, dtype=np.uint64), np.full(size, -1, dtype=np.int64),
+            np.zeros(size, dtype=np.int64), np.zeros(size), np.zeros(size, dtype=np.int64),
+            np.zeros(size, dtype=np.int64), np.zeros(size, dtype=np.int64))
+
+
+def _frames() -> tuple[np.ndarray, ...]:
+    """A search's frames, one per ply (kernel's ff, fi and keys)."""
+    return (np.zeros((_PLIES, 6)), np.zeros((_PLIES, 6), dtype=np.int64),
+            np.zeros(_PLIES, dtype=np.uint64))

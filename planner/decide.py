@@ -46,9 +46,14 @@ class Planner:
         self.model = BoutGame(library, styles, rules, performers)
         self.search, self.rules = search, rules
         self._hints: dict[Hashable, str] = {}  # the previous decision's best moves (labels)
+        # opponent_model nested: the replies' own searches, in a game of their own
+        self._replies = (_Replies(BoutGame(library, styles, rules, performers), rules)
+                         if rules.opponent_model == "nested" else None)
 
     def decide(self, state: State) -> tuple[Move, Decision]:
-        game = self.model.for_decision(state)
+        game: Any = self.model.for_decision(state)
+        if self._replies is not None:
+            game = _Nested(game, self._replies, game.side(state))
         if self.search == "minimax":
             result = minimax(game, state, _MAX_DEPTH)
             self._hints = {}
@@ -82,6 +87,50 @@ class Planner:
 
 def _label(move: Move) -> str:
     return move.label
+
+
+class _Replies:
+    """What a fighter's own search chooses at a state (``opponent_model`` nested): its
+    horizon and beam, the rules' node budget, no hints; as ``CompiledPlanner.run``."""
+
+    def __init__(self, game: BoutGame, rules: Rules) -> None:
+        self.game, self.rules = game, rules
+
+    def __call__(self, state: State) -> str:
+        game = self.game.for_decision(state)
+        budget = Budget(seconds=self.rules.budget_s, nodes=self.rules.budget_nodes,
+                        depth=_MAX_DEPTH)
+        if deepens(self.rules):
+            result = Searcher(game, order=game.order).best(state, budget)
+        else:
+            result = Searcher(game, order=game.order).once(state, _MAX_DEPTH, budget)
+            if result.stats.nodes == 0:  # ran out: the deepest search that fits
+                result = Searcher(game, order=game.order).best(state, budget)
+        move = result.move if result.move is not None else game.moves(state)[0]
+        return move.label
+
+
+class _Nested:
+    """One decision's game as ``opponent_model`` nested has it: at the decisions of an
+    opponent who looks less far ahead than the decider (``me``), the one move its own search
+    chooses there (the decider can play out a shorter search in its head, not one that sees
+    as far as its own); elsewhere the game's own moves (kernel.expand_nested)."""
+
+    def __init__(self, game: BoutGame, replies: _Replies, me: int) -> None:
+        self.game, self.replies, self.me = game, replies, me
+        self._chosen: dict[State, list[Move]] = {}
+
+    def moves(self, state: State) -> list[Move]:
+        side, styles = self.game.side(state), self.game.styles
+        if side == self.me or styles[side].horizon_s >= styles[self.me].horizon_s:
+            return self.game.moves(state)
+        chosen = self._chosen.get(state)
+        if chosen is None:
+            chosen = self._chosen[state] = [self.game.choose(state, self.replies(state))]
+        return chosen
+
+    def __getattr__(self, name: str) -> Any:  # play, value, key, order, ...: the game's own
+        return getattr(self.game, name)
 
 
 def deepens(rules: Rules) -> bool:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import time
+import types
 
 import numba
 import numpy as np
@@ -52,8 +53,10 @@ N_CAND = 9
 # and whether the decision is an answer (1.0) to the opponent's strike
 T_TIME, T_YAW, T_X, T_Z, T_ANSWER = range(5)
 N_META = 5
-# ctl[field] (float64): the searched decision (PLY0: decisions taken before it)
-CTL_HORIZON_END, CTL_ROOT_SIDE, CTL_DEADLINE, CTL_PLY0 = range(4)
+# ctl[field] (float64): the searched decision (PLY0: decisions taken before it); a nested
+# reply's search (opponent_model nested) also keeps its node budget and whether it deepens
+CTL_HORIZON_END, CTL_ROOT_SIDE, CTL_DEADLINE, CTL_PLY0, CTL_BUDGET, CTL_DEEPEN = range(6)
+MAX_DEPTH = 64  # decisions a search may look ahead (planner.decide's _MAX_DEPTH)
 # ctr[field] (int64): what a search did, and its limits
 # N_HINTS: try the previous decision's best move first (its table, generation N_GEN - 1)
 (N_NODES, N_LEAVES, N_CUTOFFS, N_TABLE_HITS, N_CUTS, N_BUDGET, N_OUT, N_GEN, N_DEEPEST,
@@ -877,3 +880,78 @@ def deepen(w, g, t, tp, ctl, ctr, fr, out, max_depth: int, deepening: bool) -> i
 def first_move(w, g, ctl) -> int:  # type: ignore[no-untyped-def]
     """The moves of stack[0]; returns how many (the fallback when no search completed)."""
     return expand(w, g, ctl, 0)
+
+
+# -- opponent_model nested: the opponent's decisions cut to what its own search chooses
+
+@njit(cache=True)
+def reply(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
+    """The candidate (index into cand[ply]) that the fighter deciding at stack[ply] would
+    choose with its own search: its horizon and beam, the rules' node budget, no hints; as
+    CompiledPlanner.run (its retry with deepening, then the first legal move). The reply's
+    search has its own buffers, w[8]; it sets the rules row's horizon and decision time for
+    itself and puts the decider's back."""
+    iw, table, ictl, ictr, ifr, iout = w[8]
+    rules, style = g[10], g[8]
+    row, inner = w[0][ply], iw[0]
+    for i in range(row.shape[0]):
+        inner[0, i] = row[i]
+    side, t = side_of(row), time_of(row)
+    taken = 0.0
+    for i in range(USAGE, row.shape[0]):
+        taken += row[i]
+    ictl[CTL_HORIZON_END] = t + style[side, S_HORIZON]
+    ictl[CTL_ROOT_SIDE], ictl[CTL_DEADLINE], ictl[CTL_PLY0] = side, ctl[CTL_DEADLINE], taken
+    end0, t0 = rules[R_HORIZON_END], rules[R_T0]
+    rules[R_HORIZON_END], rules[R_T0] = ictl[CTL_HORIZON_END], t
+    deepening = ictl[CTL_DEEPEN] != 0.0
+    done = 0
+    while True:
+        gen = ictr[N_GEN] + 1
+        ictr[:] = 0
+        ictr[N_GEN], ictr[N_USE_TABLE], ictr[N_BUDGET] = gen, 1, int(ictl[CTL_BUDGET])
+        done = deepen(iw, g, table, table, ictl, ictr, ifr, iout, MAX_DEPTH, deepening)
+        if done or deepening:
+            break
+        deepening = True  # as CompiledPlanner.run: the deepest search that fits
+    rules[R_HORIZON_END], rules[R_T0] = end0, t0
+    at = int(iout[1]) if done else -1
+    if at < 0:  # no search completed: the first legal move
+        first_move(iw, g, ictl)
+        at = 0
+    return iw[3][0, at]
+
+
+@njit(cache=True)
+def expand_nested(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
+    """``expand``, but at the decisions of an opponent who looks less far ahead than the
+    decider, the one move its own search chooses there: a fighter can play out the whole of
+    a shorter search in its head, not one that sees as far as its own or further (it models
+    that one by its own beam, as ``own``). So only one fighter of a bout nests, and its
+    model of the other is exact: the other searches plainly."""
+    count = expand(w, g, ctl, ply)
+    side, me, style = side_of(w[0][ply]), int(ctl[CTL_ROOT_SIDE]), g[8]
+    if side == me or style[side, S_HORIZON] >= style[me, S_HORIZON]:
+        return count
+    w[3][ply, 0] = reply(w, g, ctl, ply)
+    return 1
+
+
+def _build(search, name: str, **callees):  # type: ignore[no-untyped-def]
+    """``search`` compiled again as ``name``, calling ``callees`` in place of its own.
+
+    The nested searches are the plain ones over ``expand_nested``, whose replies run the
+    plain ones. One function with a flag would call itself (the outer search's replies are
+    its own inner search), and numba's cache reloads recursion into a crash; a second build
+    of the same code under another name, with its callees swapped, is not recursion."""
+    f = search.py_func
+    clone = types.FunctionType(f.__code__, {**f.__globals__, **callees}, name, f.__defaults__)
+    clone.__qualname__, clone.__module__, clone.__doc__ = name, f.__module__, f.__doc__
+    return njit(cache=True)(clone)
+
+
+_enter_nested = _build(_enter, "_enter_nested", expand=expand_nested)
+root_nested = _build(root, "root_nested", _enter=_enter_nested)
+deepen_nested = _build(deepen, "deepen_nested", root=root_nested)
+_mm_enter_nested = _build(_mm_enter, "_mm_enter_nested", expand=expand_nested)
+minimax_nested = _build(minimax, "minimax_nested", _mm_enter=_mm_enter_nested)

@@ -56,8 +56,10 @@ class Rules:
     table_entries: int  # the compiled engine's transposition table (rounded up to 2**k)
     perception_s: float  # a strike's launch to the defender's answer decision
     counter_s: float  # an attack this soon after its fighter's successful defense: a counter
-    # How the decider models its opponent's search: "own" (its own beam at every decision)
-    # or "theirs" (the opponent's beam at the opponent's decisions); the horizon is its own.
+    # How the decider models its opponent's search: "own" (its own beam at every decision),
+    # "theirs" (the opponent's beam at the opponent's decisions) or "nested" (against an
+    # opponent who looks less far ahead, at each of its decisions the one move its own
+    # search, horizon and beam, would choose); the decider's horizon ends every line.
     opponent_model: str
     landing_model: str  # "threshold" or "chance" (chance nodes inside chance_band)
     chance_band: tuple[float, float]
@@ -83,7 +85,7 @@ def _number(where: str, value: Any, *, positive: bool = False) -> float:
     return float(value)
 
 
-OPPONENT_MODELS = ("own", "theirs")
+OPPONENT_MODELS = ("own", "theirs", "nested")
 LANDING_MODELS = ("threshold", "chance")
 HORIZON_STRIKES = ("expected", "ignore")
 

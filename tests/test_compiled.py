@@ -185,3 +185,60 @@ def test_a_time_limit_still_answers(lib, states):
 def test_unknown_engine_is_refused(lib):
     with pytest.raises(ValueError, match="engine must be one of compiled, reference"):
         make_planner(lib, (style(CFG, "short"),) * 2, RULES, engine="gpu")
+
+
+def test_the_nested_opponent_model_matches_the_reference(lib, states, answers):
+    # The longer-sighted fighter cuts the other's decisions to its own search's choice; the
+    # shorter one searches as "own" does. Small beams keep the reference's nested searches
+    # (Python inside Python) short.
+    far = dataclasses.replace(style(CFG, "long"), horizon_s=1.6, beam=(4, 3, 2))
+    near = dataclasses.replace(style(CFG, "short"), horizon_s=0.8, beam=(4, 2))
+    nested = dataclasses.replace(RULES, opponent_model="nested")
+    styles = (far, near)
+    ref, fast = Planner(lib, styles, nested), CompiledPlanner(lib, styles, nested)
+    own = CompiledPlanner(lib, styles, RULES)
+    changed = 0
+    for s in states[:8] + answers[:2]:
+        (m1, d1), (m2, d2) = ref.decide(s), fast.decide(s)
+        assert m1.label == m2.label and d1.value == pytest.approx(d2.value, abs=1e-9)
+        assert (d1.nodes, d1.cutoffs, d1.table_hits, d1.depth, d1.complete) == (
+            d2.nodes, d2.cutoffs, d2.table_hits, d2.depth, d2.complete)
+        plain = own.run(s, hints=False)
+        mine = fast.run(s, hints=False)
+        if BoutGame.side(s) == 1:  # the 0.8-s fighter does not nest: "own" to the last bit
+            assert (mine.label, mine.value, mine.nodes) == (plain.label, plain.value,
+                                                            plain.nodes)
+        else:
+            changed += (mine.value, mine.nodes) != (plain.value, plain.nodes)
+    assert changed  # modelling the opponent's own search is another model
+    assert {BoutGame.side(s) for s in states[:8]} == {0, 1}
+    ref_mm, fast_mm = (Planner(lib, styles, nested, "minimax"),
+                       CompiledPlanner(lib, styles, nested, "minimax"))
+    for s in [s for s in states[:8] if BoutGame.side(s) == 0][:2]:
+        (m1, d1), (m2, d2) = ref_mm.decide(s), fast_mm.decide(s)
+        assert (m1.label, d1.nodes) == (m2.label, d2.nodes)
+        assert d1.value == pytest.approx(d2.value, abs=1e-9)
+
+
+def test_a_nested_reply_is_the_opponents_own_choice(lib, states):
+    from planner.decide import _Nested, _Replies
+
+    styles = (dataclasses.replace(style(CFG, "long"), horizon_s=2.0), style(CFG, "short"))
+    nested = dataclasses.replace(RULES, opponent_model="nested")
+    model, replies = BoutGame(lib, styles, nested), _Replies(BoutGame(lib, styles, nested),
+                                                             nested)
+    opponent = CompiledPlanner(lib, styles, RULES)  # B's own search, as it plays
+    checked = 0
+    for state in states[:12]:
+        if BoutGame.side(state) != 0:
+            continue
+        game = _Nested(model.for_decision(state), replies, 0)
+        mine = game.moves(state)
+        assert len(mine) > 1  # the decider's own moves: its beam
+        for move in mine[:3]:
+            child = move.child
+            if BoutGame.side(child) == 1 and not model.is_terminal(child):
+                (reply,) = game.moves(child)  # B's moves in A's tree: the one it would play
+                assert reply.label == opponent.run(child).label
+                checked += 1
+    assert checked >= 3
