@@ -232,8 +232,8 @@ planner:
   # (the opponent's beam at the opponent's decisions) or nested (a fighter who looks further
   # ahead than its opponent plays out the opponent's own search, horizon and beam, at each
   # of the opponent's decisions; the other fighter models as own). The decider's horizon
-  # ends every line. nested costs the experiments six times the time and did not lift the
-  # horizon curve (README "Foresight, measured"), so own stays.
+  # ends every line. nested costs the experiments six times the time and lifted the horizon
+  # curve to the paper's on one table of three (README "Foresight, measured"), so own stays.
   opponent_model: own
   # How the planner models a strike's outcome: threshold (it lands, and cuts, when its chance
   # is >= land_threshold) or chance (inside chance_band the search takes the expected value
