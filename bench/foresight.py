@@ -66,7 +66,9 @@ def probe(curated: Path, params: dict[str, Any], first: str, second: str, bouts:
         node = cfg
         *path, last = key.split(".")
         for part in path:
-            node = node[part]
+            node = node.get(part) if isinstance(node, dict) else None
+        if not isinstance(node, dict) or last not in node:  # a typo would change nothing
+            raise SystemExit(f"--set {key}: params.yaml's planner has no key {key!r}")
         node[last] = value
     name = first
     if horizon is not None:
