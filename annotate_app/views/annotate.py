@@ -358,18 +358,33 @@ with right:
 # page itself: Streamlit may replace this iframe on a rerun, and code left in a detached
 # iframe stops answering. Keys pressed while the app is still answering the last one wait
 # their turn: Streamlit merges two clicks of one button that arrive during a rerun into one.
+# A rerun's start is caught by an observer, not by polling: a poll can miss a short rerun,
+# and the 2-s wait for one it missed let a loaded server's slow-starting rerun swallow the
+# next press. The wait is now a safety net only (a click that starts no rerun).
 KEYS_JS = """
 (() => {
   const names = {j: "Next (j)", k: "Previous (k)", a: "Verify (a)", u: "Undo (u)"};
   const queue = [];
   let sentAt = 0, sawRun = true;  // after a click: wait for its rerun to start and to end
+  const app = () => document.querySelector('[data-testid="stApp"]');
   const running = () => {
-    const app = document.querySelector('[data-testid="stApp"]');
-    return app && app.getAttribute("data-test-script-state") === "running";
+    const a = app();
+    return a && a.getAttribute("data-test-script-state") === "running";
+  };
+  let watched = null;
+  const watch = () => {  // the app element can be replaced: observe the current one
+    const a = app();
+    if (!a || a === watched) return;
+    watched = a;
+    new MutationObserver((records) => {  // a run that began and ended between two looks too
+      if (running() || records.some((r) => r.oldValue === "running")) sawRun = true;
+    }).observe(a, {attributes: true, attributeOldValue: true,
+                   attributeFilter: ["data-test-script-state"]});
   };
   const pump = () => {
+    watch();
     if (running()) { sawRun = true; return; }
-    if (!queue.length || (!sawRun && Date.now() - sentAt < 2000)) return;
+    if (!queue.length || (!sawRun && Date.now() - sentAt < 15000)) return;
     const name = queue.shift();
     const button = [...document.querySelectorAll("button")].find(
       (b) => b.innerText.trim() === name);
