@@ -6,6 +6,7 @@ import os
 import shutil
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -56,18 +57,73 @@ def _repro(repo: Path) -> str:
     return proc.stdout + proc.stderr
 
 
+def _repro_both(*repos: Path) -> list[str]:
+    """``dvc repro`` in each project, two at a time: each run is one process after another on
+    one core, and the machine has two."""
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        return list(pool.map(_repro, repos))
+
+
 def _ran(log: str) -> set[str]:
     return {s for s in STAGES if f"Running stage '{s}'" in log}
 
 
+def _built_copy(repo: Path, dest: Path) -> Path:
+    """A copy of the built project (git, DVC cache, data) under a new path, as a second
+    checkout of it would be; building each from nothing cost a whole pipeline run."""
+    def ignore(folder: str, names: list[str]) -> list[str]:
+        return ["tmp"] if Path(folder) == repo / ".dvc" else []  # locks and state: per checkout
+
+    shutil.copytree(repo, dest, symlinks=True, ignore=ignore)
+    return dest
+
+
+def _set_param(repo: Path, keys: tuple[str, ...], value: object) -> None:
+    params = yaml.safe_load((repo / "params.yaml").read_text())
+    *path, last = keys
+    section = params
+    for key in path:
+        section = section[key]
+    section[last] = value
+    (repo / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+
+
 @pytest.fixture(scope="module")
-def repo(tmp_path_factory):
+def built(tmp_path_factory):
+    """Two fresh copies built from nothing, side by side: the one the tests go on with, and
+    the other, to compare bytes with."""
     if shutil.which("git") is None:
         pytest.fail("git is needed for the DVC pipeline test")
-    r = _copy_repo(tmp_path_factory.mktemp("repo"))
-    log = _repro(r)
-    assert _ran(log) == set(STAGES)
-    return r
+    first = _copy_repo(tmp_path_factory.mktemp("repo"))
+    other = _copy_repo(tmp_path_factory.mktemp("again"))
+    logs = _repro_both(first, other)
+    for log in logs:
+        assert _ran(log) == set(STAGES)
+    return first, other
+
+
+@pytest.fixture(scope="module")
+def repo(built):
+    return built[0]
+
+
+@pytest.fixture(scope="module")
+def reruns(built, tmp_path_factory):
+    """One change each in copies of the built project, then ``dvc repro``: its log."""
+    repo = built[0]
+    copies = {name: _built_copy(repo, tmp_path_factory.mktemp(name) / "r")
+              for name in ("seed", "segment", "label", "style")}
+    # the copy is up to date as it stands (checked once, before anything changes)
+    assert _ran(_repro(copies["label"])) == set()
+    _set_param(copies["seed"], ("synth", "seed"), 12345)
+    _set_param(copies["segment"], ("segment", "threshold"), 0.45)
+    _set_param(copies["style"], ("planner", "styles", "long", "wl"), 0.7)
+    added = _sh(copies["label"], str(BIN / "ringside"), "label", "--take", "synth_000",
+                "--fighter", "B", "--start", "3.0", "--end", "3.4", "--value", "jab",
+                "--annotator", "ann")
+    assert added.returncode == 0, added.stdout + added.stderr
+    logs = _repro_both(*copies.values())
+    return {name: (path, log) for (name, path), log in zip(copies.items(), logs, strict=True)}
 
 
 def test_a_fresh_clone_gets_an_empty_store_of_the_same_bytes_everywhere(repo):
@@ -84,9 +140,8 @@ def test_status_clean_and_second_run_does_nothing(repo):
         assert f"Stage '{stage}' didn't change, skipping" in log
 
 
-def test_two_fresh_runs_give_the_same_bytes(repo, tmp_path):
-    other = _copy_repo(tmp_path / "again")
-    _repro(other)
+def test_two_fresh_runs_give_the_same_bytes(built):
+    repo, other = built
     assert (other / "dvc.lock").read_text() == (repo / "dvc.lock").read_text()
 
 
@@ -100,33 +155,19 @@ def test_metrics_and_plots_need_no_code(repo):
     assert plots.returncode == 0 and (repo / "plots_out" / "index.html").exists()
 
 
-def _ran_after_param_change(dest: Path, section: str, key: str, value: object) -> set[str]:
-    """A fresh copy, run once, one parameter changed: the stages the second run ran."""
-    other = _copy_repo(dest)
-    _repro(other)
-    params = yaml.safe_load((other / "params.yaml").read_text())
-    params[section][key] = value
-    (other / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    return _ran(_repro(other))
+def test_a_new_seed_reruns_everything(reruns):
+    assert _ran(reruns["seed"][1]) == set(STAGES)
 
 
-def test_a_new_seed_reruns_everything(repo, tmp_path):
-    assert _ran_after_param_change(tmp_path / "seeded", "synth", "seed", 12345) == set(STAGES)
-
-
-def test_a_segmentation_parameter_reruns_only_what_follows(repo, tmp_path):
-    assert _ran_after_param_change(tmp_path / "tuned", "segment", "threshold", 0.45) == {
+def test_a_segmentation_parameter_reruns_only_what_follows(reruns):
+    assert _ran(reruns["segment"][1]) == {
         "segment", "cluster", "interactions", "graph", "metrics", *PLANNED}
 
 
-def test_one_annotation_reruns_only_what_follows_labels(repo, tmp_path):
-    other = _copy_repo(tmp_path / "annotated")
-    _repro(other)
-    added = _sh(other, str(BIN / "ringside"), "label", "--take", "synth_000", "--fighter", "B",
-                "--start", "3.0", "--end", "3.4", "--value", "jab", "--annotator", "ann")
-    assert added.returncode == 0, added.stdout + added.stderr
-    assert _ran(_repro(other)) == {"labels", "segment", "cluster", "interactions", "graph",
-                                   "metrics", *PLANNED}
+def test_one_annotation_reruns_only_what_follows_labels(reruns):
+    other, log = reruns["label"]
+    assert _ran(log) == {"labels", "segment", "cluster", "interactions", "graph", "metrics",
+                         *PLANNED}
     import pandas as pd
 
     labels = pd.read_parquet(other / "data" / "labels" / "labels.parquet")
@@ -135,10 +176,5 @@ def test_one_annotation_reruns_only_what_follows_labels(repo, tmp_path):
         ["synth_000", "B", 3.0, 3.4, "jab"]]
 
 
-def test_a_style_parameter_reruns_only_the_bouts(repo, tmp_path):
-    other = _copy_repo(tmp_path / "styled")
-    _repro(other)
-    params = yaml.safe_load((other / "params.yaml").read_text())
-    params["planner"]["styles"]["long"]["wl"] = 0.7
-    (other / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    assert _ran(_repro(other)) == PLANNED
+def test_a_style_parameter_reruns_only_the_bouts(reruns):
+    assert _ran(reruns["style"][1]) == PLANNED
