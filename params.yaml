@@ -249,6 +249,12 @@ planner:
   # line's far end is its least sure part; counted in full, it drowned what a longer horizon
   # sees (README "Foresight, measured": the horizon curve with and without).
   half_life_s: 0.5
+  # The ring (m): a fighter's pelvis ending an action further than this from the ring's
+  # centre (the midpoint of the start) costs F_loc as overlapping the other does (2.8: the
+  # ropes of a 6.1-m, 20-ft ring). 0: no ring, as in the seed paper. With 2.8 the outboxer
+  # is cut off at the ropes (0.82 m from the infighter, not 1.0; README "Foresight,
+  # measured"), so the experiments keep 0.
+  ring_m: 0
   reach_m: {l_hand: 0.66, r_hand: 0.66, l_foot: 0.82, r_foot: 0.82}   # pelvis to pelvis
   reach_soft_m: 0.12       # the chance of landing falls to 0 this far beyond reach
   range_sd_m: 0.2          # F_loc: width of the preferred-range bump

@@ -72,8 +72,8 @@ class CompiledPlanner:
         self._deepen, self._minimax = kernel.deepen, kernel.minimax
         if rules.opponent_model == "nested":
             # The replies' own search: its buffers, one table (no hints), its budget.
-            budget = rules.budget_nodes if rules.budget_nodes > 0 else 2**62
-            ctl = np.array([0.0, 0.0, math.inf, 0.0, budget, float(deepens(rules))])
+            ctl = np.array([0.0, 0.0, math.inf, 0.0, _node_limit(rules.budget_nodes),
+                            float(deepens(rules))])
             self._w = (*self._w, (_work(width, m), _table(size), ctl,
                                   np.zeros(kernel.N_COUNTERS, dtype=np.int64), _frames(),
                                   np.zeros(7)))
@@ -101,8 +101,7 @@ class CompiledPlanner:
         gen = ctr[kernel.N_GEN] + 1
         ctr[:] = 0
         ctr[kernel.N_GEN], ctr[kernel.N_USE_TABLE], ctr[kernel.N_HINTS] = gen, use_table, hints
-        budget = self.rules.budget_nodes if nodes is None else nodes
-        ctr[kernel.N_BUDGET] = budget if budget > 0 else 2**62
+        ctr[kernel.N_BUDGET] = _node_limit(self.rules.budget_nodes if nodes is None else nodes)
         if search == "minimax":
             value = self._minimax(self._w, self._g, ctl, ctr, self._frames, _MAX_DEPTH)
             return Outcome(value, self._label(side, int(self._w[6][0])), int(ctr[kernel.N_NODES]),
@@ -139,6 +138,11 @@ class CompiledPlanner:
         return move, Decision(SIDES[BoutGame.side(state)], state.t, result.label, result.value,
                               result.nodes, result.cutoffs, result.table_hits, result.depth,
                               result.complete, result.seconds)
+
+
+def _node_limit(nodes: int) -> int:
+    """A node budget as the kernel counts it: ``nodes``, 0 meaning unlimited."""
+    return nodes if nodes > 0 else 2**62
 
 
 def _work(width: int, m: int) -> tuple[np.ndarray, ...]:

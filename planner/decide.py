@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
 from planner.game import SIDES, BoutGame, Move, State
 from planner.library import ActionLibrary, load_library
-from planner.search import Budget, Searcher, minimax
+from planner.search import Budget, Result, Searcher, minimax
 from planner.styles import Rules, Style, load_rules, style
 
 SEARCHES = ("alphabeta", "minimax")
@@ -58,23 +58,11 @@ class Planner:
             result = minimax(game, state, _MAX_DEPTH)
             self._hints = {}
         else:
-            budget = Budget(seconds=self.rules.budget_s, nodes=self.rules.budget_nodes,
-                            depth=_MAX_DEPTH)
             def hinted(hints: dict[Hashable, str]) -> Searcher:
                 return Searcher(game, order=game.order,
                                 hints=hints if self.rules.hints else None, ident=_label)
 
-            searcher = hinted(self._hints)
-            if deepens(self.rules):
-                result = searcher.best(state, budget)
-            else:
-                result = searcher.once(state, _MAX_DEPTH, budget)
-                if result.stats.nodes == 0:
-                    # The one search ran out of nodes: rather than the first legal move, the
-                    # deepest search that fits in a budget of its own (a shorter look ahead),
-                    # hinted by what the one search found (as the compiled engine's retry).
-                    searcher = hinted(searcher.bests)
-                    result = searcher.best(state, budget)
+            result, searcher = _decision_search(hinted, self._hints, state, self.rules)
             self._hints = searcher.bests
         move = result.move
         if move is None:  # cannot happen while the horizon lies ahead; say so if it does
@@ -89,6 +77,25 @@ def _label(move: Move) -> str:
     return move.label
 
 
+def _decision_search(searcher: Callable[[dict[Hashable, str]], Searcher],
+                     hints: dict[Hashable, str], state: State,
+                     rules: Rules) -> tuple[Result[Move], Searcher]:
+    """One decision's alpha-beta under the rules' budget, and the searcher that found it:
+    iterative deepening, or one search to the horizon; one that runs out of nodes is answered,
+    rather than by the first legal move, by the deepest search that fits in a budget of its
+    own (a shorter look ahead), hinted by what the one search found (as the compiled engine's
+    retry). ``searcher(hints)`` makes a searcher trying ``hints``' moves first."""
+    budget = Budget(seconds=rules.budget_s, nodes=rules.budget_nodes, depth=_MAX_DEPTH)
+    first = searcher(hints)
+    if deepens(rules):
+        return first.best(state, budget), first
+    result = first.once(state, _MAX_DEPTH, budget)
+    if result.stats.nodes != 0:
+        return result, first
+    retry = searcher(first.bests)
+    return retry.best(state, budget), retry
+
+
 class _Replies:
     """What a fighter's own search chooses at a state (``opponent_model`` nested): its
     horizon and beam, the rules' node budget, no hints; as ``CompiledPlanner.run``."""
@@ -98,14 +105,8 @@ class _Replies:
 
     def __call__(self, state: State) -> str:
         game = self.game.for_decision(state)
-        budget = Budget(seconds=self.rules.budget_s, nodes=self.rules.budget_nodes,
-                        depth=_MAX_DEPTH)
-        if deepens(self.rules):
-            result = Searcher(game, order=game.order).best(state, budget)
-        else:
-            result = Searcher(game, order=game.order).once(state, _MAX_DEPTH, budget)
-            if result.stats.nodes == 0:  # ran out: the deepest search that fits
-                result = Searcher(game, order=game.order).best(state, budget)
+        result, _ = _decision_search(lambda _hints: Searcher(game, order=game.order), {},
+                                     state, self.rules)
         move = result.move if result.move is not None else game.moves(state)[0]
         return move.label
 

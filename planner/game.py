@@ -327,10 +327,11 @@ class BoutGame:
 
     # -- starting states
     def start(self, distance: float = 1.0, t: float = 0.0) -> State:
-        """Both fighters in guard, facing each other ``distance`` apart (A at the origin)."""
+        """Both fighters in guard, facing each other ``distance`` apart either side of the
+        origin (the ring's centre)."""
         usage = (0,) * len(self.labels)
-        a = self._body(0, self.guard, t, 0.0, 0.0, 0.0, usage)
-        b = self._body(1, self.guard, t, 0.0, distance, math.pi, usage)
+        a = self._body(0, self.guard, t, 0.0, -distance / 2, 0.0, usage)
+        b = self._body(1, self.guard, t, 0.0, distance / 2, math.pi, usage)
         return State(a, b, 0.0)
 
     def _body(self, side: int, label: int, t: float, x: float, z: float, yaw: float,
@@ -433,6 +434,9 @@ class BoutGame:
         cos_err = (rx * np.sin(eyaw) + rz * np.cos(eyaw)) / np.maximum(d, 1e-9)
         loc = np.exp(-(((d - st.range_m) / r.range_sd_m) ** 2)) + r.face_weight * cos_err
         loc -= r.overlap_penalty * np.maximum(r.min_separation_m - d, 0.0) / r.min_separation_m
+        if r.ring_m > 0:  # the ropes: ending outside the ring costs as overlapping does
+            loc -= r.overlap_penalty * np.maximum(np.hypot(ex, ez) - r.ring_m,
+                                                  0.0) / r.min_separation_m
         usage = np.array(me.usage)[k.labels]
         gain = st.wc * -(r.duration_cost * total + r.usage_cost * usage) + st.wl * loc * total
         # F_fight prospect: what each strike would do if the opponent carried on as it is

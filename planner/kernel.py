@@ -44,7 +44,7 @@ S_HORIZON, S_RANGE, S_WL, S_WF, S_WC = range(5)
 # rules[field]
 (R_MIN_SEP, R_MIN_SEP_SQ, R_MAX_TURN, R_COS_BACK, R_LAND, R_REACH_SOFT, R_RANGE_SD, R_FACE,
  R_OVERLAP, R_DURATION_COST, R_USAGE_COST, R_PERCEPTION, R_THEIRS, R_CHANCE, R_CHANCE_LO,
- R_CHANCE_HI, R_SETTLE, R_HORIZON_END, R_T0, R_HALF_LIFE) = range(20)
+ R_CHANCE_HI, R_SETTLE, R_HORIZON_END, R_T0, R_HALF_LIFE, R_RING) = range(21)
 # R_HORIZON_END and R_T0 (the searched decision's time) are set per search
 # cand[ply, j, field]: one decision's candidates; the last j of each ply is carrying on
 C_END, C_EX, C_EZ, C_EYAW, C_D, C_COS, C_GAIN, C_RANK, C_IMPACT = range(9)
@@ -353,6 +353,7 @@ def candidates(row, side: int, g, cand, meta, ply: int, n_labels: int) -> int:  
         side, S_WC]
     sd, face, overlap, sep = rules[R_RANGE_SD], rules[R_FACE], rules[R_OVERLAP], rules[R_MIN_SEP]
     dcost, ucost, soft = rules[R_DURATION_COST], rules[R_USAGE_COST], rules[R_REACH_SOFT]
+    ring = rules[R_RING]
     strikes = any_strike[side, cur]
     olab = int(row[o + LABEL])
     o_start, o_end = row[o + START], row[o + END]
@@ -374,6 +375,8 @@ def candidates(row, side: int, g, cand, meta, ply: int, n_labels: int) -> int:  
         q = (d - range_m) / sd
         loc = np.exp(-(q * q)) + face * cos_err
         loc -= overlap * _npmax(sep - d, 0.0) / sep
+        if ring > 0.0:  # the ropes (BoutGame._candidates)
+            loc -= overlap * _npmax(np.sqrt(ex * ex + ez * ez) - ring, 0.0) / sep
         usage = row[USAGE + n_labels * side + lb]
         control = -(dcost * total + ucost * usage)
         gain = wc * control + wl * loc * total

@@ -90,7 +90,8 @@ def pack_game(game: BoutGame) -> PackedGame:
                       r.face_weight, r.overlap_penalty, r.duration_cost, r.usage_cost,
                       r.perception_s, float(r.opponent_model == "theirs"),
                       float(r.landing_model == "chance"), *r.chance_band,
-                      float(r.horizon_strikes == "expected"), np.inf, 0.0, r.half_life_s])
+                      float(r.horizon_strikes == "expected"), np.inf, 0.0, r.half_life_s,
+                      r.ring_m])
     return PackedGame(tuple(game.labels), kind, succ, n_succ, move, any_strike,
                       game._answer.copy(), game._latest.copy(), reaction, style, beam, rules)
 

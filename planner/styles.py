@@ -72,6 +72,9 @@ class Rules:
     # (0: everything counts in full). The world draws outcomes and the opponent is not the
     # model's, so the far end of a long line is the least sure of it.
     half_life_s: float = 0.0
+    # The ring: a fighter's pelvis ending an action further than ring_m from its centre (the
+    # midpoint of the start) costs F_loc as an overlap of the bodies would (0: no ring).
+    ring_m: float = 0.0
 
 
 _STYLE_FIELDS = ("horizon_s", "range_m", "wl", "wf", "wc")  # and beam
@@ -194,4 +197,5 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
         horizon_strikes=_choice("planner.horizon_strikes", cfg.get("horizon_strikes", "ignore"),
                                 HORIZON_STRIKES),
         half_life_s=_number("planner.half_life_s", cfg.get("half_life_s", 0.0)),
+        ring_m=_number("planner.ring_m", cfg.get("ring_m", 0.0)),
     )

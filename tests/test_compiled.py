@@ -163,6 +163,22 @@ def test_decisions_hinted_by_the_last_one_cost_less_and_the_same_in_both_engines
     assert total[True] < total[False]
 
 
+def test_the_ring_is_the_same_in_both_engines_and_moves_the_searches(lib, states):
+    st = style(CFG, "short")
+    tight = dataclasses.replace(RULES, ring_m=0.7)  # the start alone is at its ropes
+    game, fast = BoutGame(lib, (st, st), tight), CompiledPlanner(lib, (st, st), tight)
+    free = BoutGame(lib, (st, st), dataclasses.replace(RULES, ring_m=0.0))
+    moved = 0
+    for s in states[:12]:
+        want = Searcher(game.for_decision(s), order=game.order).search(s, 64)
+        got = fast.run(s, nodes=0, deepening=False)
+        assert got.value == pytest.approx(want.value, abs=1e-9)
+        assert got.label == want.move.label and got.nodes == want.stats.nodes
+        unroped = Searcher(free.for_decision(s), order=free.order).search(s, 64)
+        moved += abs(unroped.value - want.value) > 1e-6
+    assert moved >= 6  # the ropes count in most of these decisions
+
+
 def test_packing_keeps_every_field(states, answers):
     n = len(states[0].a.usage)
     for s in states[:5] + answers[:2]:

@@ -67,8 +67,8 @@ def test_decision_appears_when_an_action_ends_and_the_other_keeps_running():
     assert game.to_move(s2) == MAX and s2.t == pytest.approx(0.9)
     s3 = game.choose(s2, "guard").child  # A: 0.9 .. 1.4, B's guard still running
     assert s3.b == s2.b and game.to_move(s3) == MIN and s3.t == pytest.approx(1.0)
-    # A stepped 0.25 m towards B along +z.
-    assert position(s3.a, 0.9)[1] == pytest.approx(0.25)
+    # A stepped 0.25 m towards B along +z (the two start either side of the ring's centre).
+    assert position(s3.a, 0.9)[1] == pytest.approx(-0.75 + 0.25)
 
 
 def test_strike_that_lands_cuts_the_victim_with_a_forced_reaction():
@@ -301,3 +301,22 @@ def test_later_effects_count_less_by_the_half_life():
     w4, w2 = 0.5 ** (0.2 / 0.4), 0.5 ** (0.2 / 0.2)
     assert d[0.0] != pytest.approx(d[0.4])
     assert (d[0.0] - d[0.4]) / (d[0.0] - d[0.2]) == pytest.approx((1 - w4) / (1 - w2))
+
+
+def test_the_ropes_turn_a_retreat_back_in():
+    """An outboxer at 1 m wants to back off (test above); at the ropes, backing off costs
+    what overlapping would: the same step ending outside the ring loses exactly that."""
+    lib = toy_library()
+    styles = (style(CFG, "outboxer"), style(CFG, "short"))
+    gains = {}
+    for ring in (0.0, 0.55):  # A starts 0.5 m from the centre; a step back ends 0.75 m out
+        g = BoutGame(lib, styles, dataclasses.replace(RULES, ring_m=ring))
+        s0 = g.start(distance=1.0)
+        g.for_decision(s0)
+        gains[ring] = {m.label: m.gain for m in g.moves(s0) if m.label.startswith("step")}
+    assert max(gains[0.0], key=gains[0.0].get) == "step_backward"
+    assert max(gains[0.55], key=gains[0.55].get) == "step_forward"
+    outside = (0.75 - 0.55) / RULES.min_separation_m * RULES.overlap_penalty
+    lost = gains[0.0]["step_backward"] - gains[0.55]["step_backward"]
+    assert lost == pytest.approx(styles[0].wl * outside, rel=1e-9)  # a move's gain: F_loc's rate
+    assert gains[0.0]["step_forward"] == pytest.approx(gains[0.55]["step_forward"])
