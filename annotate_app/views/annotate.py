@@ -360,12 +360,18 @@ with right:
 # their turn: Streamlit merges two clicks of one button that arrive during a rerun into one.
 # A rerun's start is caught by an observer, not by polling: a poll can miss a short rerun,
 # and the 2-s wait for one it missed let a loaded server's slow-starting rerun swallow the
-# next press. The wait is now a safety net only (a click that starts no rerun).
+# next press. The wait is now a safety net only (a click that starts no rerun). A key is
+# also held 300 ms after the run before it ends: a second j clicked the moment the first
+# one's run ended still came out as one step on a fresh clone (CI, this round).
 KEYS_JS = """
 (() => {
   const names = {j: "Next (j)", k: "Previous (k)", a: "Verify (a)", u: "Undo (u)"};
   const queue = [];
-  let sentAt = 0, sawRun = true;  // after a click: wait for its rerun to start and to end
+  // After a click: wait for its rerun to start and to end, then for the page to settle (a
+  // click sent the moment a run ends can carry the widgets' values from before it, and
+  // Streamlit merges two clicks of one button sent while one run is pending).
+  let sentAt = 0, sawRun = true, idleSince = Date.now();
+  const SETTLE_MS = 300, GIVE_UP_MS = 15000;
   const app = () => document.querySelector('[data-testid="stApp"]');
   const running = () => {
     const a = app();
@@ -377,18 +383,27 @@ KEYS_JS = """
     if (!a || a === watched) return;
     watched = a;
     new MutationObserver((records) => {  // a run that began and ended between two looks too
-      if (running() || records.some((r) => r.oldValue === "running")) sawRun = true;
+      if (running()) { sawRun = true; idleSince = 0; }
+      else if (records.some((r) => r.oldValue === "running")) {
+        sawRun = true; idleSince = Date.now();
+      }
     }).observe(a, {attributes: true, attributeOldValue: true,
                    attributeFilter: ["data-test-script-state"]});
   };
   const pump = () => {
     watch();
-    if (running()) { sawRun = true; return; }
-    if (!queue.length || (!sawRun && Date.now() - sentAt < 15000)) return;
-    const name = queue.shift();
+    if (running()) { sawRun = true; idleSince = 0; return; }
+    const now = Date.now();
+    if (!idleSince) idleSince = now;
+    if (!queue.length || (!sawRun && now - sentAt < GIVE_UP_MS)) return;
+    if (now - idleSince < SETTLE_MS) return;
     const button = [...document.querySelectorAll("button")].find(
-      (b) => b.innerText.trim() === name);
-    if (button && !button.disabled) { button.click(); sentAt = Date.now(); sawRun = false; }
+      (b) => b.innerText.trim() === queue[0]);
+    if (button && !button.disabled) {
+      queue.shift(); button.click(); sentAt = now; sawRun = false;
+    } else if (now - idleSince > GIVE_UP_MS) {
+      queue.shift();  // no such button on this page: the key does nothing
+    }
   };
   setInterval(pump, 40);
   document.addEventListener("keydown", (e) => {
