@@ -435,8 +435,9 @@ class BoutGame:
         loc = np.exp(-(((d - st.range_m) / r.range_sd_m) ** 2)) + r.face_weight * cos_err
         loc -= r.overlap_penalty * np.maximum(r.min_separation_m - d, 0.0) / r.min_separation_m
         if r.ring_m > 0:  # the ropes: ending outside the ring costs as overlapping does
-            loc -= r.overlap_penalty * np.maximum(np.hypot(ex, ez) - r.ring_m,
-                                                  0.0) / r.min_separation_m
+            # (sqrt of the sum as kernel.candidates has it, not hypot: the same last bit)
+            out = np.sqrt(ex * ex + ez * ez) - r.ring_m
+            loc -= r.overlap_penalty * np.maximum(out, 0.0) / r.min_separation_m
         usage = np.array(me.usage)[k.labels]
         gain = st.wc * -(r.duration_cost * total + r.usage_cost * usage) + st.wl * loc * total
         # F_fight prospect: what each strike would do if the opponent carried on as it is
