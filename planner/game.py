@@ -157,6 +157,23 @@ def position(body: Body, t: float) -> tuple[float, float, float]:
             body.yaw0 + (body.yaw1 - body.yaw0) * f)
 
 
+def _libm(f: Callable[[float], float]) -> Callable[[Any], np.ndarray]:
+    """``f`` (math's, i.e. the C library's) element by element over an array.
+
+    numpy's float64 exp, sin and cos run AVX-512 kernels on CPUs that have them, whose last
+    bits differ from the C library's that other CPUs (and numba's kernel) use. The world's
+    running score is the compiled search's root, so those bits moved its cutoffs and node
+    counts, and experiments.json's bytes, from one machine to another."""
+    def each(x: Any) -> np.ndarray:
+        a = np.asarray(x, dtype=float)
+        return np.fromiter(map(f, a.ravel()), dtype=float, count=a.size).reshape(a.shape)
+
+    return each
+
+
+_exp, _sin, _cos = _libm(math.exp), _libm(math.sin), _libm(math.cos)
+
+
 def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2 * math.pi) - math.pi
 
@@ -431,8 +448,8 @@ class BoutGame:
         oex, oez = _at(o, end)
         rx, rz = oex - ex, oez - ez
         d = np.sqrt(rx * rx + rz * rz)
-        cos_err = (rx * np.sin(eyaw) + rz * np.cos(eyaw)) / np.maximum(d, 1e-9)
-        loc = np.exp(-(((d - st.range_m) / r.range_sd_m) ** 2)) + r.face_weight * cos_err
+        cos_err = (rx * _sin(eyaw) + rz * _cos(eyaw)) / np.maximum(d, 1e-9)
+        loc = _exp(-(((d - st.range_m) / r.range_sd_m) ** 2)) + r.face_weight * cos_err
         loc -= r.overlap_penalty * np.maximum(r.min_separation_m - d, 0.0) / r.min_separation_m
         if r.ring_m > 0:  # the ropes: ending outside the ring costs as overlapping does
             # (sqrt of the sum as kernel.candidates has it, not hypot: the same last bit)
@@ -464,7 +481,7 @@ class BoutGame:
         rx, rz = vx - ax, vz - az
         dd = np.sqrt(rx * rx + rz * rz)
         inside = np.minimum(np.maximum(1.0 - (dd - reach) / self.rules.reach_soft_m, 0.0), 1.0)
-        aim = (rx * np.sin(ayaw) + rz * np.cos(ayaw)) / np.maximum(dd, 1e-9)
+        aim = (rx * _sin(ayaw) + rz * _cos(ayaw)) / np.maximum(dd, 1e-9)
         return inside * np.maximum(aim, 0.0)
 
     def _screen(self, state: State, side: int, cand: _Candidates) -> list[int]:

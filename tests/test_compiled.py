@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -177,6 +181,34 @@ def test_the_ring_is_the_same_in_both_engines_and_moves_the_searches(lib, states
         unroped = Searcher(free.for_decision(s), order=free.order).search(s, 64)
         moved += abs(unroped.value - want.value) > 1e-6
     assert moved >= 6  # the ropes count in most of these decisions
+
+
+# A compiled bout's every decision and score, to the bit (run here and in a child process).
+_BOUT_BITS = """
+import json, sys, yaml
+from planner.bout import run_bout
+from planner.library import load_library
+from planner.styles import load_rules, style
+cfg = yaml.safe_load(open(sys.argv[1]))["planner"]
+bout = run_bout(load_library(sys.argv[2]), (style(cfg, "long"), style(cfg, "short")),
+                load_rules(cfg), 10.0, 11, start_distance=1.1, engine="compiled")
+print(json.dumps([[d.nodes, d.label, d.value.hex()] for d in bout.decisions]
+                 + [s.score.hex() for s in bout.states]))
+"""
+
+
+def test_a_bout_is_the_same_bits_with_numpys_avx512_kernels_off(data):
+    """numpy's float64 exp, sin and cos run AVX-512 kernels where the CPU has them, with other
+    last bits than the C library's; a bout's scores and its searches' node counts must not
+    follow them (they moved experiments.json's bytes between machines). On a CPU without
+    AVX-512 the two runs take the same kernels anyway."""
+    args = [sys.executable, "-c", _BOUT_BITS, str(Path(__file__).resolve().parents[1]
+                                                 / "params.yaml"), str(data / "curated")]
+    runs = [subprocess.run(args, capture_output=True, text=True, check=True,
+                           env={**os.environ, **extra}).stdout
+            for extra in ({}, {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR"})]
+    here, plain = (json.loads(r) for r in runs)
+    assert len(here) > 20 and here == plain
 
 
 def test_packing_keeps_every_field(states, answers):
