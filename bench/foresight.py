@@ -5,7 +5,9 @@ be another with its horizon changed, ``--horizon``) played ``--bouts`` times wit
 experiments' seeds, sides and performers, optionally with planner keys overridden (``--set
 horizon_strikes=ignore``, ``--set landing_model=chance``, ``--set budget.nodes=400000``), and
 what decides the claims: the first style's out-hit share, hits, defenses, counters, attacks,
-and the decisions whose search ran out of nodes (those fall back to the first legal move).
+the attacks thrown at an opponent who could answer them (its action of a category in
+``planner.answer_from``: a guard or a transition by default), and the decisions whose search
+ran out of nodes (those fall back to the first legal move).
 
     python -m bench.foresight --tables data/curated --first short --horizon 3 --bouts 40 \\
         --set horizon_strikes=ignore
@@ -46,9 +48,26 @@ def _one(job: Job) -> dict[str, Any]:
     order = (first, "B" if first == "A" else "A")
     fallback = {f: sum(1 for d in bout.decisions if d.fighter == f and d.nodes == 0)
                 for f in "AB"}
+    answerable = _answerable(bout.table(), rules.answer_from)
     return {key: [s[key][f] for f in order] for key in ("hits", "defenses", "counters",
                                                           "attacks")} | {
-        "first": first, "fallback": [fallback[f] for f in order]}
+        "first": first, "fallback": [fallback[f] for f in order],
+        "answerable": [answerable[f] for f in order]}
+
+
+def _answerable(table: Any, answer_from: tuple[str, ...]) -> dict[str, int]:
+    """Per fighter: its strikes launched while the opponent's action was of a category an
+    answer may cut short (whether or not that opponent then answered)."""
+    out = {}
+    for f, o in (("A", "B"), ("B", "A")):
+        theirs = table[table["fighter"] == o]
+        starts, ends = theirs["start_t"].to_numpy(), theirs["end_t"].to_numpy()
+        cats = theirs["category"].to_numpy()
+        launched = table.loc[(table["fighter"] == f) & (table["category"] == "attack"),
+                             "start_t"].to_numpy()
+        out[f] = int(sum(bool(np.isin(cats[(starts <= t + 1e-9) & (t + 1e-9 < ends)],
+                                      answer_from).any()) for t in launched))
+    return out
 
 
 def _value(text: str) -> Any:
@@ -87,7 +106,7 @@ def probe(curated: Path, params: dict[str, Any], first: str, second: str, bouts:
     out: dict[str, Any] = {"first": name, "second": second, "bouts": bouts,
                            "overrides": overrides or {}, "world": world,
                            "first_outhits": wilson(int((h[:, 0] > h[:, 1]).sum()), bouts)}
-    for key in ("hits", "defenses", "counters", "attacks"):
+    for key in ("hits", "defenses", "counters", "attacks", "answerable"):
         out[key] = [round(float(v), 2) for v in np.mean([r[key] for r in res], axis=0)]
     out["fallback_decisions"] = [int(v) for v in np.sum([r["fallback"] for r in res], axis=0)]
     return out

@@ -270,6 +270,7 @@ class PlannerConfig:
     horizon_strikes: Literal["expected", "ignore"]
     half_life_s: float = bounds(ge=0, le=60)
     ring_m: float = bounds(ge=0)
+    answer_from: tuple[Literal["idle", "transition", "defense"], ...]
     chance_band: tuple[float, float] = bounds(ge=0, le=1)
     reach_m: dict[Limb, float] = bounds(gt=0)
     reach_soft_m: float = bounds(gt=0)

@@ -13,7 +13,8 @@ worked). A strike the model expects to land (chance >= ``land_threshold``) cuts 
 action and inserts a forced reaction (no choice); one landing on a fighter already reacting
 does its damage but does not restart the reaction (no stun-lock).
 
-Answers: a fighter in guard or a transition sees an opponent's strike ``perception_s`` after
+Answers: a fighter in an action of a category in ``rules.answer_from`` (guard or a
+transition, by default) sees an opponent's strike ``perception_s`` after
 its launch; if that is before its own action ends and before the impact, it gets a decision
 then (``alert``): start a defense there (the running action is cut short where it has got to)
 or carry on (``CARRY_ON``, no action started). So a defense is both the forced reaction of
@@ -100,7 +101,6 @@ def answering(body: Body) -> bool:
 
 
 CARRY_ON = "carry_on"  # the answer that lets the strike come and keeps the current action
-ANSWERING = ("idle", "transition")  # categories whose action a defense may cut short
 
 
 class Move:
@@ -287,13 +287,13 @@ class BoutGame:
                 self._answer[self.index[a], self.index[d]] = v
                 self._latest[self.index[a], self.index[d]] = library.latest.get((a, d), INF)
         self._table = [self._choices_table(side) for side in (0, 1)]
-        # Per label: a defense; an action a defense may cut short to answer a strike (idle or
-        # transition, with some defense among its successors).
+        # Per label: a defense; an action a defense may cut short to answer a strike (of a
+        # category in rules.answer_from, with some defense among its successors).
         self._defense = [np.array([self.kinds[side].get(i) is not None
                                    and self.kinds[side][i].category == "defense"
                                    for i in range(n)]) for side in (0, 1)]
         self._alertable = [np.array([
-            i in self.kinds[side] and self.kinds[side][i].category in ANSWERING
+            i in self.kinds[side] and self.kinds[side][i].category in rules.answer_from
             and bool(self._defense[side][list(self.choices[side].get(i, ()))].any())
             for i in range(n)]) for side in (0, 1)]
         self._cos_back = math.cos(rules.back_turn_rad)

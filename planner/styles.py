@@ -75,6 +75,9 @@ class Rules:
     # The ring: a fighter's pelvis ending an action further than ring_m from its centre (the
     # midpoint of the start) costs F_loc as an overlap of the bodies would (0: no ring).
     ring_m: float = 0.0
+    # The categories whose action a fighter may cut short to answer a strike (its answer
+    # decision, perception_s after the launch).
+    answer_from: tuple[str, ...] = ("idle", "transition")
 
 
 _STYLE_FIELDS = ("horizon_s", "range_m", "wl", "wf", "wc")  # and beam
@@ -91,6 +94,7 @@ def _number(where: str, value: Any, *, positive: bool = False) -> float:
 OPPONENT_MODELS = ("own", "theirs", "nested")
 LANDING_MODELS = ("threshold", "chance")
 HORIZON_STRIKES = ("expected", "ignore")
+ANSWER_FROM = ("idle", "transition", "defense")  # categories an answer may cut short
 
 
 def _band(value: Any) -> tuple[float, float]:
@@ -106,6 +110,13 @@ def _choice(where: str, value: Any, options: tuple[str, ...]) -> str:
         raise StyleError(f"params.yaml: {where} must be one of {', '.join(options)}, "
                          f"got {value!r}")
     return str(value)
+
+
+def _categories(where: str, value: Any) -> tuple[str, ...]:
+    if not isinstance(value, list) or any(v not in ANSWER_FROM for v in value):
+        raise StyleError(f"params.yaml: {where} must be a list of {', '.join(ANSWER_FROM)}, "
+                         f"got {value!r}")
+    return tuple(str(v) for v in value)
 
 
 def _flag(where: str, value: Any) -> bool:
@@ -198,4 +209,7 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
                                 HORIZON_STRIKES),
         half_life_s=_number("planner.half_life_s", cfg.get("half_life_s", 0.0)),
         ring_m=_number("planner.ring_m", cfg.get("ring_m", 0.0)),
+        answer_from=_categories("planner.answer_from",
+                                cfg.get("answer_from", ["idle", "transition"])),
+
     )

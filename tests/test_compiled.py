@@ -211,6 +211,25 @@ def test_a_bout_is_the_same_bits_with_numpys_avx512_kernels_off(data):
     assert len(here) > 20 and here == plain
 
 
+def test_answers_from_guard_only_are_the_same_bouts_in_both_engines(lib):
+    styles = (style(CFG, "long"), style(CFG, "short"))
+    guard_only = dataclasses.replace(RULES, answer_from=("idle",))
+    bouts = {e: run_bout(lib, styles, guard_only, 8.0, 11, start_distance=1.1, engine=e)
+             for e in ("reference", "compiled")}
+    assert bouts["reference"].table().equals(bouts["compiled"].table())
+    assert ([d.nodes for d in bouts["reference"].decisions]
+            == [d.nodes for d in bouts["compiled"].decisions])
+
+    def answered_from(bout):
+        game = BoutGame(lib, styles, RULES)
+        return {game.kinds[side][s[side].label].category for s in bout.states
+                for side in (BoutGame.side(s),) if answering(s[side])}
+
+    assert answered_from(bouts["compiled"]) == {"idle"}
+    default = run_bout(lib, styles, RULES, 8.0, 11, start_distance=1.1, engine="compiled")
+    assert "transition" in answered_from(default)  # what guard-only takes away
+
+
 def test_packing_keeps_every_field(states, answers):
     n = len(states[0].a.usage)
     for s in states[:5] + answers[:2]:

@@ -73,6 +73,8 @@ def test_the_project_params_load_into_typed_frozen_sections():
     (_with("planner.horizon_strikes", "later"), r"planner\.horizon_strikes: expected one of "
                                                 r"expected, ignore"),
     (_with("planner.ring_m", -1), r"planner\.ring_m: expected a number >= 0"),
+    (_with("planner.answer_from", ["idle", "attack"]),
+     r"planner\.answer_from\.1: expected one of idle, transition, defense, found .attack."),
     (_with("experiments.horizon_style", "brawler"), r"experiments\.horizon_style: expected one "
                                                     r"of the styles"),
     (_with("experiments.performers", "mixed"), r"experiments\.performers: expected one of "

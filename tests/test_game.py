@@ -135,6 +135,24 @@ def test_no_answer_when_busy_or_when_the_strike_comes_before_the_delay():
     assert not answering(s3.b)
 
 
+@pytest.mark.parametrize(("answer_from", "answers"), [
+    (("idle", "transition"), {"guard", "step_backward"}),  # the default: the rule
+    (("idle",), {"guard"}),
+    (("idle", "transition", "defense"), {"guard", "step_backward", "parry"})])
+def test_answers_cut_short_only_the_categories_of_answer_from(answer_from, answers):
+    game = toy_game(answer_from=answer_from)
+    s0 = game.start(distance=0.85)
+    s1 = game.for_decision(s0).choose(s0, "step_forward").child
+    s2 = game.choose(s1, "guard").child  # A steps in (0.5 .. 0.9), B guards (0.5 .. 1.0)
+    got = set()
+    for label in ("guard", "step_backward", "parry"):  # B doing this, A jabs at 0.9
+        doing = s2._replace(b=s2.b._replace(label=game.index[label]))
+        s3 = game.for_decision(doing).choose(doing, "jab").child
+        if answering(s3.b):
+            got.add(label)
+    assert got == answers
+
+
 @pytest.mark.parametrize(("latest", "parried"), [(0.15, True), (0.05, False)])
 def test_a_defense_later_than_any_that_worked_does_not_count(latest, parried):
     # Seen too late to answer mid-guard (0.65 > 0.6): B's own decision comes at 0.6.
@@ -264,6 +282,9 @@ def test_style_and_rule_errors_name_the_field():
         style(CFG, "brawler")
     with pytest.raises(StyleError, match="planner.reach_m.l_hand must be a number"):
         load_rules({**CFG, "reach_m": {"l_hand": "far"}})
+    with pytest.raises(StyleError, match="planner.answer_from must be a list of idle, "
+                                         "transition, defense, got 'guard'"):
+        load_rules({**CFG, "answer_from": "guard"})
 
 
 def test_states_are_immutable_and_hashable():
