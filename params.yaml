@@ -255,8 +255,10 @@ planner:
   # is cut off at the ropes (0.82 m from the infighter, not 1.0; README "Foresight,
   # measured"), so the experiments keep 0.
   ring_m: 0
-  # The categories whose action a fighter may cut short to answer a strike (README
-  # "Foresight, measured": with transitions the horizon curve stops at 70-80%).
+  # The categories whose action a fighter may cut short to answer a strike: idle, transition,
+  # defense. The issue's rule is guard or transition; with answers from a guard only, the
+  # horizon curve reached 95-100% at 3 s on two tables and 55-82.5% on a third (README
+  # "Foresight, measured"), so the default stays.
   answer_from: [idle, transition]
   reach_m: {l_hand: 0.66, r_hand: 0.66, l_foot: 0.82, r_foot: 0.82}   # pelvis to pelvis
   reach_soft_m: 0.12       # the chance of landing falls to 0 this far beyond reach

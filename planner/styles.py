@@ -113,7 +113,7 @@ def _choice(where: str, value: Any, options: tuple[str, ...]) -> str:
 
 
 def _categories(where: str, value: Any) -> tuple[str, ...]:
-    if not isinstance(value, list) or any(v not in ANSWER_FROM for v in value):
+    if not isinstance(value, list | tuple) or any(v not in ANSWER_FROM for v in value):
         raise StyleError(f"params.yaml: {where} must be a list of {', '.join(ANSWER_FROM)}, "
                          f"got {value!r}")
     return tuple(str(v) for v in value)
@@ -211,5 +211,4 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
         ring_m=_number("planner.ring_m", cfg.get("ring_m", 0.0)),
         answer_from=_categories("planner.answer_from",
                                 cfg.get("answer_from", ["idle", "transition"])),
-
     )
