@@ -197,11 +197,19 @@ print(json.dumps([[d.nodes, d.label, d.value.hex()] for d in bout.decisions]
 """
 
 
+def _has_avx512() -> bool:
+    try:  # numpy's own record of the CPU features it dispatches on (private, hence the guard)
+        from numpy._core._multiarray_umath import __cpu_features__
+    except ImportError:
+        return False
+    return bool(__cpu_features__.get("AVX512_SKX"))
+
+
+@pytest.mark.skipif(not _has_avx512(), reason="no AVX-512: both runs take the same kernels")
 def test_a_bout_is_the_same_bits_with_numpys_avx512_kernels_off(data):
     """numpy's float64 exp, sin and cos run AVX-512 kernels where the CPU has them, with other
     last bits than the C library's; a bout's scores and its searches' node counts must not
-    follow them (they moved experiments.json's bytes between machines). On a CPU without
-    AVX-512 the two runs take the same kernels anyway."""
+    follow them (they moved experiments.json's bytes between machines)."""
     args = [sys.executable, "-c", _BOUT_BITS, str(Path(__file__).resolve().parents[1]
                                                  / "params.yaml"), str(data / "curated")]
     runs = [subprocess.run(args, capture_output=True, text=True, check=True,
