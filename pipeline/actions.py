@@ -204,5 +204,8 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
     table["limb"] = [(taxa[n].limb if n in taxa and taxa[n].limb else g) if c == "attack"
                      else None
                      for n, c, g in zip(names, table["category"], table["limb_guess"], strict=True)]
-    table["impact_t"] = np.where(table["category"] == "attack", table["impact_guess_t"], np.nan)
-    return table.drop(columns=["seed_label", "limb_guess", "impact_guess_t"])
+    attack = table["category"] == "attack"
+    table["impact_t"] = np.where(attack, table["impact_guess_t"], np.nan)
+    table["impact_share"] = np.where(attack, table["impact_guess_share"], np.nan)
+    return table.drop(columns=["seed_label", "limb_guess", "impact_guess_t",
+                               "impact_guess_share"])

@@ -8,6 +8,8 @@ nothing is mirrored, so a jab and a cross never look alike.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pandas as pd
 
@@ -18,13 +20,18 @@ from pipeline.skeleton import CANONICAL_JOINTS
 from pipeline.timebase import fps_from_times
 
 EFFECTORS = {"l_hand": "l_wrist", "r_hand": "r_wrist", "l_foot": "l_ankle", "r_foot": "r_ankle"}
+# A segment whose pelvis moves less than this (m) has no meaningful share of it done at impact.
+MIN_TRAVEL_M = 0.05
 
 
 def segment_geometry(features: pd.DataFrame, frames: pd.DataFrame,
                      segments: pd.DataFrame) -> pd.DataFrame:
     """dx, dz (metres, start-facing frame: x left, z forward), dyaw (degrees), duration_s,
-    and for every segment the end effector that reaches out most (``limb``) and when
-    (``impact_t``, seconds from the take's start)."""
+    and for every segment the end effector that reaches out most (``limb``), when
+    (``impact_t``, seconds from the take's start) and how far through the segment's ground
+    travel the pelvis is then (``impact_share``: its displacement at impact projected on the
+    whole, over the whole; NaN below ``MIN_TRAVEL_M``). A strike's lunge is mostly done by the
+    time it lands, so the planner places the striker there rather than at the time's share."""
     heading = np.radians(features["heading_deg"].to_numpy(np.float64))
     px = frames["pelvis_x"].to_numpy(np.float64)
     pz = frames["pelvis_z"].to_numpy(np.float64)
@@ -33,16 +40,21 @@ def segment_geometry(features: pd.DataFrame, frames: pd.DataFrame,
     a = segments["start_frame"].to_numpy()
     b = np.maximum(segments["end_frame"].to_numpy() - 1, a)
     lat, fwd = to_heading_frame(px[b] - px[a], pz[b] - pz[a], heading[a])
-    limbs, impacts = [], []
+    limbs, impacts, shares = [], [], []
     for s, e in zip(a, b + 1, strict=True):
         gains = {limb: r[s:e].max() - r[s] for limb, r in reach.items()}
         limb = max(gains, key=lambda k: gains[k])
         limbs.append(limb)
-        impacts.append(float(t[s + int(np.argmax(reach[limb][s:e]))]))
+        i = s + int(np.argmax(reach[limb][s:e]))
+        impacts.append(float(t[i]))
+        wx, wz = px[e - 1] - px[s], pz[e - 1] - pz[s]
+        travel = wx * wx + wz * wz
+        shares.append(float(((px[i] - px[s]) * wx + (pz[i] - pz[s]) * wz) / travel)
+                      if travel >= MIN_TRAVEL_M ** 2 else math.nan)
     return pd.DataFrame({
         "duration_s": segments["end_t"].to_numpy() - segments["start_t"].to_numpy(),
         "dx": lat, "dz": fwd, "dyaw": np.degrees(heading[b] - heading[a]),
-        "limb_guess": limbs, "impact_guess_t": impacts,
+        "limb_guess": limbs, "impact_guess_t": impacts, "impact_guess_share": shares,
     }, index=segments.index)
 
 

@@ -109,6 +109,9 @@ ACTIONS_SCHEMA = _schema("actions", _SEGMENT_FIELDS + [
     pa.field("dyaw", pa.float64(), nullable=False),
     pa.field("limb", pa.string(), nullable=True),
     pa.field("impact_t", pa.float64(), nullable=True),
+    # Share of the segment's pelvis travel done at impact (attacks; NaN: it hardly moves).
+    # Tables written before it have no such column: readers take it as unknown.
+    pa.field("impact_share", pa.float64(), nullable=True),
 ])
 
 

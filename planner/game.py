@@ -147,12 +147,23 @@ class Kind:
     impact: float  # seconds after the start; inf if not a strike
     reach: float
     damage: float
+    share: float = math.nan  # of the action's displacement done at its impact (nan: in time)
 
 
 def position(body: Body, t: float) -> tuple[float, float, float]:
     """(x, z, yaw) of ``body`` at time ``t`` (linear through its action; still outside it)."""
     span = body.end - body.start
     f = 1.0 if span <= 0 else min(max((t - body.start) / span, 0.0), 1.0)
+    return (body.x0 + (body.x1 - body.x0) * f, body.z0 + (body.z1 - body.z0) * f,
+            body.yaw0 + (body.yaw1 - body.yaw0) * f)
+
+
+def striking(body: Body, kind: Kind, t: float) -> tuple[float, float, float]:
+    """(x, z, yaw) of a striker at its impact ``t``: as far through its action's displacement
+    as its clips are when they land (``Kind.share``), else ``position``."""
+    f = kind.share
+    if f != f:  # nan: unknown
+        return position(body, t)
     return (body.x0 + (body.x1 - body.x0) * f, body.z0 + (body.z1 - body.z0) * f,
             body.yaw0 + (body.yaw1 - body.yaw0) * f)
 
@@ -208,6 +219,7 @@ class _Choices(NamedTuple):
     impact: np.ndarray  # seconds after the action's start; inf if not a strike
     reach: np.ndarray
     damage: np.ndarray  # 0 for actions that are not strikes
+    share: np.ndarray  # Kind.share (nan: in time)
     any_attack: bool
     answer: np.ndarray  # (this action as a strike, victim's label) -> success of that defense
     latest: np.ndarray
@@ -269,7 +281,9 @@ class BoutGame:
                     # a strike lands within its own action, or its result would be lost
                     min(k.impact_s, k.duration_s) if k.category == "attack"
                     and k.impact_s is not None else INF,
-                    reach, rules.damage.get(lb, rules.default_damage))
+                    reach, rules.damage.get(lb, rules.default_damage),
+                    k.impact_share if k.category == "attack" and k.impact_share is not None
+                    else math.nan)
             self.kinds.append(kinds)
             succ = library.successors.get(f) or {lb: dict.fromkeys(kinds) for lb in kinds}
             self.choices.append({self.index[a]: tuple(sorted(
@@ -321,12 +335,13 @@ class BoutGame:
             idx = np.array(nxt, dtype=np.intp)
             strike = np.array([k.category == "attack" for k in ks], dtype=bool)
             col = {f: np.array([getattr(k, f) for k in ks], dtype=float)
-                   for f in ("duration", "dx", "dz", "dyaw", "impact", "reach", "damage")}
+                   for f in ("duration", "dx", "dz", "dyaw", "impact", "reach", "damage",
+                             "share")}
             out[cur] = _Choices(
                 idx, np.array([self.bridge[side].get((cur, i), 0.0) for i in nxt]),
                 col["duration"], col["dx"], col["dz"], col["dyaw"],
                 np.where(strike, col["impact"], col["duration"]), col["reach"],
-                np.where(strike, col["damage"], 0.0), bool(strike.any()),
+                np.where(strike, col["damage"], 0.0), col["share"], bool(strike.any()),
                 self._answer[idx], self._latest[idx], self._answer[:, idx].copy(),
                 self._latest[:, idx].copy())
         return out
@@ -462,7 +477,7 @@ class BoutGame:
         prospect = _ZERO
         impact = begin + k.impact
         if k.any_attack:
-            f = (impact - t) / total
+            f = np.where(np.isnan(k.share), (impact - t) / total, k.share)
             vx, vz = _at(o, impact)
             geom = self._geom(k.reach, x + (ex - x) * f, z + (ez - z) * f,
                               yaw + k.dyaw * f, vx, vz)
@@ -492,15 +507,22 @@ class BoutGame:
         mid = (cand.t + cand.end) / 2
         omx, omz = _at(o, mid)
         mx, mz = omx - (cand.x + cand.ex) / 2, omz - (cand.z + cand.ez) / 2
-        keep &= (cand.d >= r.min_separation_m) & (  # interpenetration, at the end or midway
-            mx * mx + mz * mz >= r.min_separation_m ** 2)
+        # Interpenetration, at the end or midway, where the move itself brings the bodies
+        # closer than standing still would: an opponent lunging in (every strike closes
+        # 0.25-0.41 m) does not prune the parry that stands its ground; it pruned every
+        # stationary answer to a jab thrown from 0.8 m, leaving only step_back and sway_back.
+        oex, oez = _at(o, cand.end)
+        sx, sz, smx, smz = oex - cand.x, oez - cand.z, omx - cand.x, omz - cand.z
+        mid_sq = mx * mx + mz * mz
+        keep &= ((cand.d >= r.min_separation_m) | (cand.d >= np.sqrt(sx * sx + sz * sz))) & (
+            (mid_sq >= r.min_separation_m ** 2) | (mid_sq >= smx * smx + smz * smz))
         if cand.answer:
             # An answer: a defense or carrying on (added by ``moves``), the search's choice.
             keep &= self._defense[side][cand.labels]
         elif cand.t < o.impact < INF:
             # Ignoring an incoming strike: drop moves under which it lands if one avoids it.
             okind = self.kinds[1 - side][o.label]
-            ax, az, ayaw = position(o, o.impact)
+            ax, az, ayaw = striking(o, okind, o.impact)
             f = np.minimum((o.impact - cand.t) / (cand.end - cand.t), 1.0)
             geom = self._geom(okind.reach, ax, az, ayaw, cand.x + (cand.ex - cand.x) * f,
                               cand.z + (cand.ez - cand.z) * f)
@@ -573,7 +595,7 @@ class BoutGame:
 
     def _chance(self, attacker: Body, victim: Body, kind: Kind, t: float) -> tuple[float, float]:
         """(chance the strike lands, geometric chance) against ``victim`` as it is at ``t``."""
-        ax, az, ayaw = position(attacker, t)
+        ax, az, ayaw = striking(attacker, kind, t)
         vx, vz, _ = position(victim, t)
         d = math.hypot(vx - ax, vz - az)
         geom = 1.0 if d <= kind.reach else max(0.0, 1.0 - (d - kind.reach) / self.rules.reach_soft_m)

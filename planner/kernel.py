@@ -34,9 +34,10 @@ SCORE, BODY, BODY_WIDTH = 0, 1, 14
 LABEL, START, END, X0, Z0, YAW0, X1, Z1, YAW1, IMPACT, ALERT, DAMAGE, HITS, DEFENSES = range(14)
 USAGE = BODY + 2 * BODY_WIDTH
 # kind[side, label, field]; K_ALERTABLE: a defense may cut it short to answer a strike
+# K_SHARE: of the action's displacement done at its impact (nan: interpolate in time)
 (K_DURATION, K_DX, K_DZ, K_DYAW, K_IMPACT, K_REACH, K_DAMAGE, K_REACTION, K_STRIKE, K_DEFENSE,
- K_ALERTABLE) = range(11)
-N_KIND = 11
+ K_ALERTABLE, K_SHARE) = range(12)
+N_KIND = 12
 # move[side, label, j, field]: the j-th successor as BoutGame._choices_table has it
 M_BRIDGE, M_DURATION, M_DX, M_DZ, M_DYAW, M_IMPACT, M_REACH, M_DAMAGE = range(8)
 # style[side, field]
@@ -92,6 +93,16 @@ def _position(row, b: int, t: float):  # type: ignore[no-untyped-def]
     return (row[b + X0] + (row[b + X1] - row[b + X0]) * f,
             row[b + Z0] + (row[b + Z1] - row[b + Z0]) * f,
             row[b + YAW0] + (row[b + YAW1] - row[b + YAW0]) * f)
+
+
+@njit(cache=True)
+def _striking(row, b: int, share: float, t: float):  # type: ignore[no-untyped-def]
+    """(x, z, yaw) of a striker at its impact (game.striking)."""
+    if share != share:  # nan: unknown
+        return _position(row, b, t)
+    return (row[b + X0] + (row[b + X1] - row[b + X0]) * share,
+            row[b + Z0] + (row[b + Z1] - row[b + Z0]) * share,
+            row[b + YAW0] + (row[b + YAW1] - row[b + YAW0]) * share)
 
 
 @njit(cache=True)
@@ -178,8 +189,9 @@ def _start_body(row, b: int, kind, side: int, label: int, t: float, x: float, z:
 
 
 @njit(cache=True)
-def _chance(row, att: int, vic: int, reach: float, t: float, answer, latest, soft: float):  # type: ignore[no-untyped-def]
-    ax, az, ayaw = _position(row, att, t)
+def _chance(row, att: int, vic: int, reach: float, share: float, t: float, answer, latest,  # type: ignore[no-untyped-def]
+            soft: float):
+    ax, az, ayaw = _striking(row, att, share, t)
     vx, vz, _ = _position(row, vic, t)
     d = pyhypot(vx - ax, vz - az)
     if d <= reach:
@@ -214,8 +226,8 @@ def resolve(row, side: int, ti: float, landed_by, g) -> bool:  # type: ignore[no
     kind, answer, latest, reaction, style, rules = g[0], g[5], g[6], g[7], g[8], g[10]
     att, vic = BODY + BODY_WIDTH * side, BODY + BODY_WIDTH * (1 - side)
     alab, vlab = int(row[att + LABEL]), int(row[vic + LABEL])
-    p, geom = _chance(row, att, vic, kind[side, alab, K_REACH], ti, answer, latest,
-                      rules[R_REACH_SOFT])
+    p, geom = _chance(row, att, vic, kind[side, alab, K_REACH], kind[side, alab, K_SHARE], ti,
+                      answer, latest, rules[R_REACH_SOFT])
     dmg = kind[side, alab, K_DAMAGE]
     gain_att = style[side, S_WF] * p * dmg
     gain_def = style[1 - side, S_WF] * (geom - p) * dmg
@@ -252,8 +264,9 @@ def pending(row, g):  # type: ignore[no-untyped-def]
         return -1, 0.0, 0.0
     side = 0 if row[a + IMPACT] <= row[b + IMPACT] else 1
     att, vic = BODY + BODY_WIDTH * side, BODY + BODY_WIDTH * (1 - side)
-    p, _ = _chance(row, att, vic, kind[side, int(row[att + LABEL]), K_REACH], ti, answer,
-                   latest, rules[R_REACH_SOFT])
+    p, _ = _chance(row, att, vic, kind[side, int(row[att + LABEL]), K_REACH],
+                   kind[side, int(row[att + LABEL]), K_SHARE], ti, answer, latest,
+                   rules[R_REACH_SOFT])
     return side, ti, p
 
 
@@ -289,7 +302,8 @@ def settle(row, g) -> None:  # type: ignore[no-untyped-def]
         ti = row[att + IMPACT]
         if ti < INF:
             alab = int(row[att + LABEL])
-            p, geom = _chance(row, att, vic, kind[side, alab, K_REACH], ti, answer, latest,
+            p, geom = _chance(row, att, vic, kind[side, alab, K_REACH],
+                              kind[side, alab, K_SHARE], ti, answer, latest,
                               rules[R_REACH_SOFT])
             dmg = kind[side, alab, K_DAMAGE]
             gain_att = style[side, S_WF] * p * dmg
@@ -332,8 +346,8 @@ def time_of(row) -> float:
 def candidates(row, side: int, g, cand, meta, ply: int, n_labels: int) -> int:  # type: ignore[no-untyped-def]
     """Every action ``side`` may start when its current one ends, into cand[ply]; returns
     how many."""
-    succ, n_succ, move, any_strike, answer, latest, style, rules = (
-        g[1], g[2], g[3], g[4], g[5], g[6], g[8], g[10])
+    kind, succ, n_succ, move, any_strike, answer, latest, style, rules = (
+        g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[8], g[10])
     me, o = BODY + BODY_WIDTH * side, BODY + BODY_WIDTH * (1 - side)
     cur = int(row[me + LABEL])
     mid = row[me + ALERT] < row[me + END]  # an answer decision
@@ -384,7 +398,8 @@ def candidates(row, side: int, g, cand, meta, ply: int, n_labels: int) -> int:  
         damage = move[side, cur, j, M_DAMAGE]
         prospect = 0.0
         if strikes and damage != 0.0:  # a non-strike's prospect is 0 * a finite chance
-            f = (impact - t) / total
+            share = kind[side, lb, K_SHARE]
+            f = (impact - t) / total if share != share else share
             vx, vz = _at(row, o, impact)
             geom = _geom(move[side, cur, j, M_REACH], x1 + (ex - x1) * f, z1 + (ez - z1) * f,
                          yaw + dyaw * f, vx, vz, soft)
@@ -416,8 +431,13 @@ def screen(row, side: int, g, cand, meta, ply: int, n: int, width: int, keep, ou
         mid = (t + cand[ply, j, C_END]) / 2
         omx, omz = _at(row, o, mid)
         mx, mz = omx - (x1 + cand[ply, j, C_EX]) / 2, omz - (z1 + cand[ply, j, C_EZ]) / 2
-        k = (cand[ply, j, C_COS] >= cos_back) and (cand[ply, j, C_D] >= sep) and (
-            mx * mx + mz * mz >= sep_sq)
+        # interpenetration the move itself brings about (BoutGame._screen)
+        oex, oez = _at(row, o, cand[ply, j, C_END])
+        sx, sz, smx, smz = oex - x1, oez - z1, omx - x1, omz - z1
+        mid_sq = mx * mx + mz * mz
+        d = cand[ply, j, C_D]
+        k = (cand[ply, j, C_COS] >= cos_back) and (d >= sep or d >= np.sqrt(sx * sx + sz * sz)) \
+            and (mid_sq >= sep_sq or mid_sq >= smx * smx + smz * smz)
         if reply:  # an answer: a defense, or carrying on (added below)
             k = k and kind[side, succ[side, cur, j], K_DEFENSE] != 0.0
         keep[j] = k
@@ -427,7 +447,7 @@ def screen(row, side: int, g, cand, meta, ply: int, n: int, width: int, keep, ou
         any_keep = True  # carrying on is always a move
     elif t < o_impact < INF:  # ignoring an incoming strike: drop moves under which it lands
         olab = int(row[o + LABEL])
-        ax, az, ayaw = _position(row, o, o_impact)
+        ax, az, ayaw = _striking(row, o, kind[1 - side, olab, K_SHARE], o_impact)
         reach, soft, land = kind[1 - side, olab, K_REACH], rules[R_REACH_SOFT], rules[R_LAND]
         o_start = row[o + START]
         avoid = False

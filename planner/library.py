@@ -43,6 +43,9 @@ class ActionKind:
     impact_s: float | None  # seconds after the start at which a strike lands
     limb: str | None
     count: int
+    # Share of the ground displacement done by the impact (the clips lunge before they land,
+    # not evenly through the action); None: unknown, the planner interpolates in time.
+    impact_share: float | None = None
 
 
 @dataclass(frozen=True)
@@ -73,9 +76,13 @@ def load_library(curated: Path) -> ActionLibrary:
         if not path.exists():
             raise LibraryError(f"{path}: missing; the planner needs the curated {name} table "
                                f"(run `make run`)")
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
     actions_t = pq.read_table(paths["actions"])
+    if "impact_share" not in actions_t.column_names:  # written before the column: unknown
+        actions_t = actions_t.append_column(
+            "impact_share", pa.nulls(actions_t.num_rows, pa.float64()))
     check_columns(actions_t, ACTIONS_SCHEMA, str(paths["actions"]))
     od_t = pq.read_table(paths["offense_defense"])
     check_columns(od_t, OFFENSE_DEFENSE_SCHEMA, str(paths["offense_defense"]))
@@ -99,7 +106,8 @@ def build_library(actions: pd.DataFrame, table: pd.DataFrame,
             duration_s=float(g["duration_s"].median()), dx=float(g["dx"].median()),
             dz=float(g["dz"].median()), dyaw=float(g["dyaw"].median()),
             impact_s=float(impact.median()) if len(impact) else None,
-            limb=str(limb.mode().iloc[0]) if len(limb) else None, count=len(g))
+            limb=str(limb.mode().iloc[0]) if len(limb) else None, count=len(g),
+            impact_share=_impact_share(g))
     answers = {(str(r.attack_label), str(r.defense_label)): float(r.success_rate)
                for r in table.itertuples() if r.defense_label != "none"}
     attacks = sorted({k.label for ks in kinds.values() for k in ks.values()
@@ -114,6 +122,15 @@ def build_library(actions: pd.DataFrame, table: pd.DataFrame,
         successors[fighter], dropped[fighter] = _closed_successors(fighter, ks, graph, fps)
     return ActionLibrary(kinds, answers, tuple(a for a in attacks if a not in answered),
                          latest, successors, dropped)
+
+
+def _impact_share(g: pd.DataFrame) -> float | None:
+    """Median share of a strike's displacement done at its impact (tables without the
+    column, or strikes that hardly move: None)."""
+    if "impact_share" not in g:
+        return None
+    share = g["impact_share"].dropna()
+    return float(min(max(share.median(), 0.0), 1.0)) if len(share) else None
 
 
 def _frame_rate(actions: pd.DataFrame) -> float:

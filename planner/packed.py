@@ -70,7 +70,7 @@ def pack_game(game: BoutGame) -> PackedGame:
         for i, k in game.kinds[side].items():
             kind[side, i] = (k.duration, k.dx, k.dz, k.dyaw, k.impact, k.reach, k.damage,
                              k.category == "reaction", k.category == "attack",
-                             game._defense[side][i], game._alertable[side][i])
+                             game._defense[side][i], game._alertable[side][i], k.share)
         for cur, ch in game._table[side].items():
             j = len(ch.labels)
             succ[side, cur, :j] = ch.labels

@@ -97,6 +97,13 @@ def test_actions_carry_what_the_planner_needs(built):
     assert (back < -0.05).mean() > 0.9 and (left > 0.05).mean() > 0.9
     jabs = merged[(merged["label_true"] == "jab") & (merged["label"] == "jab")]
     assert (jabs["limb"] == "l_hand").all()
+    # The generator completes a strike's step-in when it lands: the measured share of the
+    # pelvis travel done at impact is most of it, well above the share of the time gone.
+    assert acts[acts["category"] != "attack"]["impact_share"].isna().all()
+    strikes = merged[(merged["category_true"] == "attack") & (merged["category"] == "attack")]
+    share = strikes["impact_share"].dropna()
+    timed = (strikes["impact_t"] - strikes["start_t"]) / strikes["duration_s"]
+    assert len(share) > 10 and share.median() >= 0.7 and share.median() > timed.median() + 0.2
 
 
 def test_annotated_ranges_are_segments_with_their_labels(built):

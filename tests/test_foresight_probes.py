@@ -39,3 +39,31 @@ def test_the_threshold_world_draws_nothing(lib):
     drawn = [_bout(lib, seed).summary["hits"] for seed in range(1, 6)]
     assert len({tuple(h.values()) for h in drawn}) > 1
     assert sum(fixed[0].summary["attacks"].values()) > 0
+
+
+def test_hit_states_counts_what_the_bouts_did_and_swaps_only_performer_a(tmp_path_factory):
+    from bench.hit_states import hit_states, swapped
+
+    params = yaml.safe_load((Path(__file__).resolve().parents[1] / "params.yaml").read_text())
+    params["experiments"].update(bouts=4, seconds=8)
+    curated = build_small_data(tmp_path_factory.mktemp("hits"), takes=2, seconds=40,
+                               through="graph") / "curated"
+    got = hit_states(curated, params, horizon=1.5)
+    assert set(got) >= {"A", "B"} and got["A"]["bouts"] + got["B"]["bouts"] == 4
+    for perf in "AB":
+        for who in ("far", "1s"):
+            block = got[perf][who]
+            landed = sum(block["landed_by_chance"].values())
+            assert landed == sum(block["victim_when_hit"].values())
+            assert all(block["landed_by_chance"][k] <= n
+                       for k, n in block["strikes_by_chance"].items())
+            assert block["landed_by_chance"]["0"] == 0  # a strike of chance 0 never lands
+        hits = got[perf]["hits"]  # the bouts' own counts, averaged
+        n = got[perf]["bouts"]
+        assert round(hits[0] * n) == sum(got[perf]["far"]["landed_by_chance"].values())
+    lib = load_library(curated)
+    mixed = swapped(lib, {"attack"})
+    for label, kind in lib.kinds["A"].items():
+        want = lib.kinds["B"].get(label, kind) if kind.category == "attack" else kind
+        assert mixed.kinds["A"][label] == want
+    assert mixed.kinds["B"] == lib.kinds["B"] and mixed.kinds["A"] != lib.kinds["A"]

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from planner.game import CARRY_ON, BoutGame, State, answering, position
+from planner.game import CARRY_ON, BoutGame, State, answering, position, striking
 from planner.library import build_library
 from planner.search import MAX, MIN, Searcher, minimax
 from planner.styles import StyleError, load_rules, load_styles, style
@@ -30,10 +30,10 @@ TOY = {
 }
 
 
-def toy_library(success: float = 0.9, latest: float = 0.15):
+def toy_library(success: float = 0.9, latest: float = 0.15, kinds=TOY):
     rows = []
     for fighter in "AB":
-        for label, (cat, dur, dz, imp, limb) in TOY.items():
+        for label, (cat, dur, dz, imp, limb) in kinds.items():
             rows.append(dict(fighter=fighter, label=label, category=cat, duration_s=dur,
                              dx=0.0, dz=dz, dyaw=0.0, start_t=10.0,
                              impact_t=None if imp is None else 10.0 + imp, limb=limb,
@@ -184,6 +184,42 @@ def test_moves_prune_interpenetration_back_turning_and_ignoring_a_strike():
     # Facing A again (re-facing allowed), B keeps them all but the step into A.
     s3 = game.for_decision(far).choose(far, "guard").child
     assert len(game.moves(s3)) == 5
+
+
+def test_an_opponent_lunging_in_does_not_prune_the_defense_that_stands_its_ground():
+    # A jab that closes 0.3 m by itself (as the synthetic strikes do), thrown from 0.6 m:
+    # it ends 0.3 m from B, inside min_separation_m, whatever B does short of retreating.
+    lunge = {**TOY, "jab": ("attack", 0.4, 0.3, 0.2, "l_hand")}
+    game = BoutGame(toy_library(kinds=lunge), (style(CFG, "short"),) * 2, RULES)
+    s3 = _jab_mid_guard(game)
+    assert answering(s3.b)
+    game.for_decision(s3)
+    # The parry stands where B is: the overlap is A's doing, so B may still parry (the rule
+    # that pruned it left B only carrying on, and the jab landed).
+    assert labels(game, game.moves(s3)) == ["parry", CARRY_ON]
+    parried = game.choose(s3, "parry").child
+    assert parried.a.hits == 0 and parried.b.defenses == 1
+    # A step into the other is still the mover's doing: the test above prunes it.
+
+
+@pytest.mark.parametrize(("share", "lands"), [(None, False), (1.0, True)])
+def test_a_striker_is_where_its_clips_are_when_they_land(share, lands):
+    # A 0.4-s jab lunging 0.3 m that lands at 0.1 s: by time a quarter of the lunge is done
+    # (0.075 m), by its clips (share 1.0) all of it. From 0.9 m only the latter reaches.
+    lunge = {**TOY, "jab": ("attack", 0.4, 0.3, 0.1, "l_hand")}
+    lib = toy_library(kinds=lunge)
+    if share is not None:
+        for kinds in lib.kinds.values():
+            kinds["jab"] = dataclasses.replace(kinds["jab"], impact_share=share)
+    game = BoutGame(lib, (style(CFG, "short"),) * 2, RULES)
+    s0 = game.start(distance=0.9)
+    s1 = game.for_decision(s0).choose(s0, "jab").child  # impact at 0.6, B guards to 0.5
+    s2 = game.choose(s1, "guard").child  # B carries on guarding
+    assert (s2.a.hits == 1) is lands
+    struck = s1.a._replace(impact=0.6)
+    x, z, _ = striking(struck, game.kinds[0][game.index["jab"]], 0.6)
+    along = 0.3 if share else 0.3 * 0.1 / 0.4
+    assert (x, z) == pytest.approx((0.0, -0.45 + along))
 
 
 def test_re_facing_turns_each_action_towards_the_opponent_within_a_limit():

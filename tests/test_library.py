@@ -33,6 +33,22 @@ def test_library_summarises_each_fighters_actions(curated):
     assert lib.success(row["attack_label"], row["defense_label"]) == row["success_rate"]
 
 
+def test_a_strikes_lunge_at_impact_is_the_median_share_and_optional(curated, tmp_path):
+    lib = load_library(curated)
+    actions = pd.read_parquet(curated / "actions.parquet")
+    jab = actions[(actions["fighter"] == "A") & (actions["label"] == "jab")]
+    assert lib.kinds["A"]["jab"].impact_share == pytest.approx(
+        min(max(jab["impact_share"].median(), 0.0), 1.0))
+    assert all(k.impact_share is None for k in lib.kinds["A"].values() if k.category != "attack")
+    # Tables written before the column load, the share unknown (the planner goes by time).
+    for name in ("offense_defense", "action_graph"):
+        (tmp_path / f"{name}.parquet").write_bytes((curated / f"{name}.parquet").read_bytes())
+    actions.drop(columns=["impact_share"]).to_parquet(tmp_path / "actions.parquet")
+    old = load_library(tmp_path)
+    assert old.kinds["A"]["jab"].impact_share is None
+    assert old.kinds["A"]["jab"].impact_s == lib.kinds["A"]["jab"].impact_s
+
+
 def test_attack_nobody_answered_gets_the_fallback(curated):
     actions = pd.read_parquet(curated / "actions.parquet")
     table = pd.read_parquet(curated / "offense_defense.parquet")
