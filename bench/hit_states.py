@@ -65,14 +65,12 @@ def hit_states(curated: Path, params: dict[str, Any], horizon: float,
     out: dict[str, Any] = {"horizon_s": horizon, "swap": sorted(swap or ())}
     rows: dict[tuple[str, str], list[tuple[float, bool, str]]] = collections.defaultdict(list)
     hits: dict[str, list[list[int]]] = collections.defaultdict(list)
-    own_library = bouts_module._library
-    bouts_module._library = lambda _: library  # type: ignore[assignment]  # one process
     bout_module._World._resolve = logged  # type: ignore[method-assign]
     try:
         for job in jobs:
             spec, cfg = job[0], job[2]
             log.clear()
-            played = bouts_module.play(spec, curated, cfg)
+            played = bouts_module.play(spec, curated, cfg, library=library)
             first = 1 if "against" in spec.a else 0  # the side of the far-sighted fighter
             perf = spec.performers[0]
             h = [played.summary["hits"][s] for s in ("A", "B")]
@@ -81,7 +79,6 @@ def hit_states(curated: Path, params: dict[str, Any], horizon: float,
                 rows[(perf, "far" if side == first else "1s")].append((p, landed, category))
     finally:
         bout_module._World._resolve = resolve  # type: ignore[method-assign]
-        bouts_module._library = own_library  # type: ignore[assignment]
     for perf, hs in sorted(hits.items()):
         arr = np.array(hs)
         block: dict[str, Any] = {"bouts": len(arr),

@@ -132,9 +132,11 @@ def _library(curated: str) -> ActionLibrary:
 
 
 def play(spec: BoutSpec, curated: Path, cfg: Mapping[str, Any], search: str = "alphabeta",
-         engine: str = "compiled", progress: Callable[[float], None] | None = None) -> Bout:
-    """Plan the bout ``spec`` on the curated tables with the planner section ``cfg``."""
-    lib = _library(str(Path(curated).resolve()))
+         engine: str = "compiled", progress: Callable[[float], None] | None = None,
+         library: ActionLibrary | None = None) -> Bout:
+    """Plan the bout ``spec`` on the curated tables with the planner section ``cfg`` (or on
+    ``library``, one already loaded from them)."""
+    lib = library if library is not None else _library(str(Path(curated).resolve()))
     rules: Rules = load_rules(cfg)
     return run_bout(lib, (style(cfg, spec.a), style(cfg, spec.b)), rules, spec.seconds,
                     spec.seed, search=search, bout_id=spec.bout_id, engine=engine,

@@ -153,17 +153,17 @@ class Kind:
 def position(body: Body, t: float) -> tuple[float, float, float]:
     """(x, z, yaw) of ``body`` at time ``t`` (linear through its action; still outside it)."""
     span = body.end - body.start
-    f = 1.0 if span <= 0 else min(max((t - body.start) / span, 0.0), 1.0)
-    return (body.x0 + (body.x1 - body.x0) * f, body.z0 + (body.z1 - body.z0) * f,
-            body.yaw0 + (body.yaw1 - body.yaw0) * f)
+    return _along(body, 1.0 if span <= 0 else min(max((t - body.start) / span, 0.0), 1.0))
 
 
 def striking(body: Body, kind: Kind, t: float) -> tuple[float, float, float]:
     """(x, z, yaw) of a striker at its impact ``t``: as far through its action's displacement
     as its clips are when they land (``Kind.share``), else ``position``."""
-    f = kind.share
-    if f != f:  # nan: unknown
-        return position(body, t)
+    return position(body, t) if kind.share != kind.share else _along(body, kind.share)
+
+
+def _along(body: Body, f: float) -> tuple[float, float, float]:
+    """(x, z, yaw) the share ``f`` of the way through ``body``'s action."""
     return (body.x0 + (body.x1 - body.x0) * f, body.z0 + (body.z1 - body.z0) * f,
             body.yaw0 + (body.yaw1 - body.yaw0) * f)
 
@@ -242,6 +242,7 @@ class _Candidates(NamedTuple):
     ez: np.ndarray
     eyaw: np.ndarray
     d: np.ndarray  # distance at the end
+    still: np.ndarray  # distance at the end had the mover stood where it is
     cos_err: np.ndarray  # cosine of the facing error at the end
     gain: np.ndarray  # F_loc + F_control, weighted
     prospect: np.ndarray  # F_fight of a strike if the opponent carried on
@@ -463,6 +464,8 @@ class BoutGame:
         oex, oez = _at(o, end)
         rx, rz = oex - ex, oez - ez
         d = np.sqrt(rx * rx + rz * rz)
+        sx, sz = oex - x, oez - z
+        still = np.sqrt(sx * sx + sz * sz)
         cos_err = (rx * _sin(eyaw) + rz * _cos(eyaw)) / np.maximum(d, 1e-9)
         loc = _exp(-(((d - st.range_m) / r.range_sd_m) ** 2)) + r.face_weight * cos_err
         loc -= r.overlap_penalty * np.maximum(r.min_separation_m - d, 0.0) / r.min_separation_m
@@ -487,7 +490,7 @@ class BoutGame:
         # Immediate effect: where the move leaves the fighter (F_loc as a rate, so a long
         # action is not preferred for lasting long), its cost and its strike's prospect.
         rank = st.wl * loc + st.wc * -(r.duration_cost * total + r.usage_cost * usage) + prospect
-        return _Candidates(k.labels, t, x, z, yaw, answer, begin, end, ex, ez, eyaw, d,
+        return _Candidates(k.labels, t, x, z, yaw, answer, begin, end, ex, ez, eyaw, d, still,
                            cos_err, gain, prospect, rank, impact)
 
     def _geom(self, reach: Any, ax: Any, az: Any, ayaw: Any, vx: Any, vz: Any) -> np.ndarray:
@@ -511,10 +514,9 @@ class BoutGame:
         # closer than standing still would: an opponent lunging in (every strike closes
         # 0.25-0.41 m) does not prune the parry that stands its ground; it pruned every
         # stationary answer to a jab thrown from 0.8 m, leaving only step_back and sway_back.
-        oex, oez = _at(o, cand.end)
-        sx, sz, smx, smz = oex - cand.x, oez - cand.z, omx - cand.x, omz - cand.z
+        smx, smz = omx - cand.x, omz - cand.z
         mid_sq = mx * mx + mz * mz
-        keep &= ((cand.d >= r.min_separation_m) | (cand.d >= np.sqrt(sx * sx + sz * sz))) & (
+        keep &= ((cand.d >= r.min_separation_m) | (cand.d >= cand.still)) & (
             (mid_sq >= r.min_separation_m ** 2) | (mid_sq >= smx * smx + smz * smz))
         if cand.answer:
             # An answer: a defense or carrying on (added by ``moves``), the search's choice.

@@ -48,8 +48,9 @@ S_HORIZON, S_RANGE, S_WL, S_WF, S_WC = range(5)
  R_CHANCE_HI, R_SETTLE, R_HORIZON_END, R_T0, R_HALF_LIFE, R_RING) = range(21)
 # R_HORIZON_END and R_T0 (the searched decision's time) are set per search
 # cand[ply, j, field]: one decision's candidates; the last j of each ply is carrying on
-C_END, C_EX, C_EZ, C_EYAW, C_D, C_COS, C_GAIN, C_RANK, C_IMPACT = range(9)
-N_CAND = 9
+# C_STILL: the distance at the end had the mover stood where it is
+C_END, C_EX, C_EZ, C_EYAW, C_D, C_COS, C_GAIN, C_RANK, C_IMPACT, C_STILL = range(10)
+N_CAND = 10
 # meta[ply, field]: the decision's time, the mover's heading after re-facing, where it is,
 # and whether the decision is an answer (1.0) to the opponent's strike
 T_TIME, T_YAW, T_X, T_Z, T_ANSWER = range(5)
@@ -89,20 +90,21 @@ def _npmin(a: float, b: float) -> float:
 def _position(row, b: int, t: float):  # type: ignore[no-untyped-def]
     """(x, z, yaw) of the body at row offset ``b`` at time ``t`` (game.position)."""
     span = row[b + END] - row[b + START]
-    f = 1.0 if span <= 0 else min(max((t - row[b + START]) / span, 0.0), 1.0)
-    return (row[b + X0] + (row[b + X1] - row[b + X0]) * f,
-            row[b + Z0] + (row[b + Z1] - row[b + Z0]) * f,
-            row[b + YAW0] + (row[b + YAW1] - row[b + YAW0]) * f)
+    return _along(row, b, 1.0 if span <= 0 else min(max((t - row[b + START]) / span, 0.0), 1.0))
 
 
 @njit(cache=True)
 def _striking(row, b: int, share: float, t: float):  # type: ignore[no-untyped-def]
     """(x, z, yaw) of a striker at its impact (game.striking)."""
-    if share != share:  # nan: unknown
-        return _position(row, b, t)
-    return (row[b + X0] + (row[b + X1] - row[b + X0]) * share,
-            row[b + Z0] + (row[b + Z1] - row[b + Z0]) * share,
-            row[b + YAW0] + (row[b + YAW1] - row[b + YAW0]) * share)
+    return _position(row, b, t) if share != share else _along(row, b, share)
+
+
+@njit(cache=True)
+def _along(row, b: int, f: float):  # type: ignore[no-untyped-def]
+    """(x, z, yaw) the share ``f`` of the way through the body's action (game._along)."""
+    return (row[b + X0] + (row[b + X1] - row[b + X0]) * f,
+            row[b + Z0] + (row[b + Z1] - row[b + Z0]) * f,
+            row[b + YAW0] + (row[b + YAW1] - row[b + YAW0]) * f)
 
 
 @njit(cache=True)
@@ -411,6 +413,8 @@ def candidates(row, side: int, g, cand, meta, ply: int, n_labels: int) -> int:  
         cand[ply, j, C_GAIN] = gain
         cand[ply, j, C_RANK] = wl * loc + wc * control + prospect
         cand[ply, j, C_IMPACT] = impact
+        sx, sz = oex - x1, oez - z1
+        cand[ply, j, C_STILL] = np.sqrt(sx * sx + sz * sz)
     return n
 
 
@@ -432,11 +436,10 @@ def screen(row, side: int, g, cand, meta, ply: int, n: int, width: int, keep, ou
         omx, omz = _at(row, o, mid)
         mx, mz = omx - (x1 + cand[ply, j, C_EX]) / 2, omz - (z1 + cand[ply, j, C_EZ]) / 2
         # interpenetration the move itself brings about (BoutGame._screen)
-        oex, oez = _at(row, o, cand[ply, j, C_END])
-        sx, sz, smx, smz = oex - x1, oez - z1, omx - x1, omz - z1
+        smx, smz = omx - x1, omz - z1
         mid_sq = mx * mx + mz * mz
         d = cand[ply, j, C_D]
-        k = (cand[ply, j, C_COS] >= cos_back) and (d >= sep or d >= np.sqrt(sx * sx + sz * sz)) \
+        k = (cand[ply, j, C_COS] >= cos_back) and (d >= sep or d >= cand[ply, j, C_STILL]) \
             and (mid_sq >= sep_sq or mid_sq >= smx * smx + smz * smz)
         if reply:  # an answer: a defense, or carrying on (added below)
             k = k and kind[side, succ[side, cur, j], K_DEFENSE] != 0.0
