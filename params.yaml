@@ -244,11 +244,16 @@ planner:
   # expected (the leaf counts what resolving it would: its expected damage, what the
   # victim's defense as it stands avoids) or ignore (it counted for nothing).
   horizon_strikes: expected
-  # What happens t seconds after a decision counts 0.5 ** (t / half_life_s) in its search (0:
+  # What happens t seconds after a decision counts 0.5 ** (t / half-life) in its search (0:
   # all in full). The world draws outcomes and the opponent searches its own way, so a long
   # line's far end is its least sure part; counted in full, it drowned what a longer horizon
-  # sees (README "Foresight, measured": the horizon curve with and without).
+  # sees (README "Foresight, measured": the horizon curve with and without). The half-life is
+  # the decider's: its style's half_life_s if it has one, else half_life_share of its horizon
+  # (> 0), else half_life_s. One half-life for every horizon (share 0) counted a 3-s line's
+  # last second at 1/64-1/16, so the horizon curve flattened past 1.5 s; half the horizon
+  # keeps the 1-s style's 0.5 s (README "Foresight, measured": this round).
   half_life_s: 0.5
+  half_life_share: 0.5
   # The ring (m): a fighter's pelvis ending an action further than this from the ring's
   # centre (the midpoint of the start) costs F_loc as overlapping the other does (2.8: the
   # ropes of a 6.1-m, 20-ft ring). 0: no ring, as in the seed paper. With 2.8 the outboxer

@@ -252,6 +252,7 @@ class StyleConfig:
     wf: float
     wc: float
     beam: tuple[int, ...] = bounds(ge=1)
+    half_life_s: float | None = bounds(ge=0, le=60, optional=True)  # else planner's
 
 
 @dataclass(frozen=True)
@@ -285,6 +286,7 @@ class PlannerConfig:
     default_reaction: str
     budget: Budget
     styles: dict[str, StyleConfig]
+    half_life_share: float | None = bounds(ge=0, le=10, optional=True)  # of the horizon
 
 
 @dataclass(frozen=True)

@@ -58,6 +58,8 @@ class Bout:
     performers: tuple[str, str] = SIDES
     summary: dict[str, Any] = field(default_factory=dict)
     feet: dict[str, Any] = field(default_factory=dict)  # per fighter, set by the export
+    # Per side, the strikes its defenses stopped before the bell (None: the final state's).
+    defenses: tuple[int, int] | None = None
 
     def summarise(self) -> dict[str, Any]:
         """The summary of the bout as it stands (the export adds its foot figures)."""
@@ -125,6 +127,7 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
     decisions: list[Decision] = []
     states: list[State] = []
     defended = [-math.inf, -math.inf]  # each side's latest defense that counted
+    stopped = [0, 0]  # strikes each side's defenses stopped
     while state.t < seconds:
         states.append(state)
         move, decision = planner.decide(state)
@@ -139,10 +142,16 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
             steps[side].append(_step(world, side, moved.body))
             if steps[side][-1].category == "attack":
                 steps[side][-1].counter = state.t - defended[side] <= rules.counter_s
+        # The last decision before the bell resolves strikes up to the next one, past the
+        # bell too: those land after the bout and count for nothing.
         for who, ti in world.defended:
-            defended[who] = ti
+            if ti < seconds:
+                defended[who] = ti
+                stopped[who] += 1
         world.defended.clear()
         for attacker, ti, landed, cut, victim in world.events:
+            if ti >= seconds:
+                continue
             if steps[attacker][-1].category == "attack":
                 steps[attacker][-1].hit_landed = landed
             if cut:  # the victim's action is cut; its forced reaction starts
@@ -157,7 +166,7 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
         s.end_t = min(s.end_t, seconds)
     track = _track(steps, seconds)
     bout = Bout(bout_id, seed, (styles[0].name, styles[1].name), seconds, all_steps, decisions,
-                state, track, states, performers=performers)
+                state, track, states, performers=performers, defenses=(stopped[0], stopped[1]))
     bout.summary = _summary(bout)
     return bout
 
@@ -194,7 +203,8 @@ def _track(steps: dict[int, list[Step]], seconds: float, hz: float = 30.0) -> np
 
 def _summary(bout: Bout) -> dict[str, Any]:
     hits = {f: sum(1 for s in bout.steps if s.fighter == f and s.hit_landed) for f in SIDES}
-    defenses = {"A": bout.final.a.defenses, "B": bout.final.b.defenses}
+    stopped = bout.defenses or (bout.final.a.defenses, bout.final.b.defenses)
+    defenses = dict(zip(SIDES, stopped, strict=True))
     counters = {f: sum(1 for s in bout.steps if s.fighter == f and s.counter) for f in SIDES}
     answers = dict.fromkeys(SIDES, 0)  # decisions that answered a strike mid-action
     for st in bout.states:

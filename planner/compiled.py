@@ -97,6 +97,7 @@ class CompiledPlanner:
                         sum(state.a.usage) + sum(state.b.usage)], dtype=float)
         self.packed.rules[kernel.R_HORIZON_END] = ctl[kernel.CTL_HORIZON_END]
         self.packed.rules[kernel.R_T0] = state.t
+        self.packed.rules[kernel.R_HALF_LIFE] = self.packed.style[side, kernel.S_HALF_LIFE]
         ctr = self._ctr
         gen = ctr[kernel.N_GEN] + 1
         ctr[:] = 0

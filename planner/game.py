@@ -27,8 +27,9 @@ F_loc (at the end of each chosen action, times its duration) rewards being at th
 preferred range and facing the opponent and penalises overlap; F_fight credits the attacker
 with each strike's expected damage and the defender with the damage its defense avoids;
 F_control charges each action its duration and how often the label was used. Leaves score
-``f = S_A - S_B`` summed over the route, each term weighed ``0.5 ** (dt / half_life_s)`` by
-how long ``dt`` after the searched decision it comes (``half_life_s`` 0: in full); A
+``f = S_A - S_B`` summed over the route, each term weighed ``0.5 ** (dt / half_life)`` by
+how long ``dt`` after the searched decision it comes (the decider's style's half-life,
+``Style.half_life``; 0: in full); A
 maximises it, B minimises it. A line ends at the
 first decision at or past the decider's horizon; a strike still in the air then adds its
 expected effect (``horizon_strikes`` "expected") or nothing ("ignore").
@@ -317,6 +318,7 @@ class BoutGame:
         self.ply0 = 0  # decisions taken before the searched one (sum of usage counts)
         self.beam = styles[0].beam
         self.horizon_end = INF
+        self.half_life = rules.half_life_s  # the decider's (for_decision)
         self.outcome: Outcome = lambda p: p >= rules.land_threshold
         # landing_model "chance": a strike whose chance lies inside chance_band is a chance
         # node of the search (land or miss, weighted by the chance); outside it, the threshold.
@@ -384,6 +386,7 @@ class BoutGame:
         self.ply0 = sum(state.a.usage) + sum(state.b.usage)
         self.beam = self.styles[side].beam
         self.horizon_end = state.t + self.styles[side].horizon_s
+        self.half_life = self.styles[side].half_life(self.rules)
         self._moves = {}
         return self
 
@@ -591,8 +594,9 @@ class BoutGame:
         return Move(CARRY_ON, 0.0, make)
 
     def _weight(self, t: float) -> float:
-        """What an effect at ``t`` counts in this search (``half_life_s`` after its decision)."""
-        hl = self.rules.half_life_s
+        """What an effect at ``t`` counts in this search (the decider's half-life after its
+        decision)."""
+        hl = self.half_life
         return 1.0 if hl <= 0.0 else 0.5 ** (max(t - self.t0, 0.0) / hl)
 
     def _chance(self, attacker: Body, victim: Body, kind: Kind, t: float) -> tuple[float, float]:

@@ -41,7 +41,7 @@ N_KIND = 12
 # move[side, label, j, field]: the j-th successor as BoutGame._choices_table has it
 M_BRIDGE, M_DURATION, M_DX, M_DZ, M_DYAW, M_IMPACT, M_REACH, M_DAMAGE = range(8)
 # style[side, field]
-S_HORIZON, S_RANGE, S_WL, S_WF, S_WC = range(5)
+S_HORIZON, S_RANGE, S_WL, S_WF, S_WC, S_HALF_LIFE = range(6)
 # rules[field]
 (R_MIN_SEP, R_MIN_SEP_SQ, R_MAX_TURN, R_COS_BACK, R_LAND, R_REACH_SOFT, R_RANGE_SD, R_FACE,
  R_OVERLAP, R_DURATION_COST, R_USAGE_COST, R_PERCEPTION, R_THEIRS, R_CHANCE, R_CHANCE_LO,
@@ -928,8 +928,9 @@ def reply(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
         taken += row[i]
     ictl[CTL_HORIZON_END] = t + style[side, S_HORIZON]
     ictl[CTL_ROOT_SIDE], ictl[CTL_DEADLINE], ictl[CTL_PLY0] = side, ctl[CTL_DEADLINE], taken
-    end0, t0 = rules[R_HORIZON_END], rules[R_T0]
+    end0, t0, hl0 = rules[R_HORIZON_END], rules[R_T0], rules[R_HALF_LIFE]
     rules[R_HORIZON_END], rules[R_T0] = ictl[CTL_HORIZON_END], t
+    rules[R_HALF_LIFE] = style[side, S_HALF_LIFE]
     deepening = ictl[CTL_DEEPEN] != 0.0
     done = 0
     while True:
@@ -940,7 +941,7 @@ def reply(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
         if done or deepening:
             break
         deepening = True  # as CompiledPlanner.run: the deepest search that fits
-    rules[R_HORIZON_END], rules[R_T0] = end0, t0
+    rules[R_HORIZON_END], rules[R_T0], rules[R_HALF_LIFE] = end0, t0, hl0
     at = int(iout[1]) if done else -1
     if at < 0:  # no search completed: the first legal move
         first_move(iw, g, ictl)

@@ -40,7 +40,7 @@ class PackedGame:
     answer: np.ndarray  # (n, n) success of defense (col) against strike (row)
     latest: np.ndarray  # (n, n) latest start of that defense that worked
     reaction: np.ndarray  # (2, n) int64: the reaction a strike of this label forces
-    style: np.ndarray  # (2, 5) float64
+    style: np.ndarray  # (2, 6) float64
     beam: np.ndarray  # (2, b) int64, padded with the last width
     rules: np.ndarray  # (18,) float64; the last, the horizon's end, set per search
 
@@ -83,7 +83,8 @@ def pack_game(game: BoutGame) -> PackedGame:
     depth = max(len(st.beam) for st in game.styles)
     beam = np.array([list(st.beam) + [st.beam[-1]] * (depth - len(st.beam))
                      for st in game.styles], dtype=np.int64)
-    style = np.array([[st.horizon_s, st.range_m, st.wl, st.wf, st.wc] for st in game.styles])
+    style = np.array([[st.horizon_s, st.range_m, st.wl, st.wf, st.wc, st.half_life(game.rules)]
+                      for st in game.styles])
     r = game.rules
     rules = np.array([r.min_separation_m, r.min_separation_m ** 2, r.max_turn_rad,
                       game._cos_back, r.land_threshold, r.reach_soft_m, r.range_sd_m,

@@ -30,6 +30,12 @@ class Style:
     wf: float
     wc: float
     beam: tuple[int, ...] = (4, 3, 2)
+    # How far ahead this fighter trusts its own line (s; None: planner.half_life_s).
+    half_life_s: float | None = None
+
+    def half_life(self, rules: Rules) -> float:
+        """The half-life this style's searches weigh the future with."""
+        return rules.half_life_s if self.half_life_s is None else self.half_life_s
 
 
 @dataclass(frozen=True)
@@ -150,8 +156,21 @@ def load_styles(cfg: Mapping[str, Any]) -> dict[str, Style]:
         vals = {f: _number(f"planner.styles.{name}.{f}", fields[f],
                            positive=f in ("horizon_s", "range_m")) for f in _STYLE_FIELDS}
         out[str(name)] = Style(name=str(name), **vals,
-                               beam=_widths(f"planner.styles.{name}.beam", fields.get("beam")))
+                               beam=_widths(f"planner.styles.{name}.beam", fields.get("beam")),
+                               half_life_s=_half_life(cfg, name, fields, vals["horizon_s"]))
     return out
+
+
+def _half_life(cfg: Mapping[str, Any], name: str, fields: Mapping[str, Any],
+               horizon_s: float) -> float | None:
+    """A style's own half-life: its ``half_life_s``, else ``planner.half_life_share`` of its
+    horizon when that is > 0, else None (``planner.half_life_s``, the same for every style)."""
+    if "half_life_s" in fields:
+        return _number(f"planner.styles.{name}.half_life_s", fields["half_life_s"])
+    share = _number("planner.half_life_share", cfg.get("half_life_share", 0.0))
+    if share < 0:
+        raise StyleError(f"planner.half_life_share must be >= 0, got {share!r}")
+    return share * horizon_s if share > 0 else None
 
 
 def style(cfg: Mapping[str, Any], name: str) -> Style:

@@ -238,6 +238,44 @@ def test_answers_from_guard_only_are_the_same_bouts_in_both_engines(lib):
     assert "transition" in answered_from(default)  # what guard-only takes away
 
 
+def test_each_style_s_half_life_is_the_same_bouts_in_both_engines(lib):
+    """planner.half_life_share: the 3-s fighter weighs its line over 1.5 s, the 1-s one over
+    0.5 s; the kernel reads the decider's from the packed styles as the game does."""
+    cfg = {**CFG, "half_life_share": 0.5}
+    styles = (style(cfg, "long"), style(cfg, "short"))
+    bouts = {e: run_bout(lib, styles, RULES, 8.0, 11, start_distance=1.1, engine=e)
+             for e in ("reference", "compiled")}
+    assert bouts["reference"].table().equals(bouts["compiled"].table())
+    assert ([d.nodes for d in bouts["reference"].decisions]
+            == [d.nodes for d in bouts["compiled"].decisions])
+    assert ([d.value for d in bouts["reference"].decisions]
+            == pytest.approx([d.value for d in bouts["compiled"].decisions]))
+    flat = {**CFG, "half_life_share": 0}
+    common = (style(flat, "long"), style(flat, "short"))  # both at planner.half_life_s
+    default = run_bout(lib, common, RULES, 8.0, 11, start_distance=1.1, engine="compiled")
+    assert ([d.value for d in default.decisions]
+            != pytest.approx([d.value for d in bouts["compiled"].decisions]))
+
+
+def test_a_strike_landing_after_the_bell_counts_for_nothing(lib):
+    """The last decision resolves the strikes up to the next one, past the bell too: those
+    are not hits, defenses or cuts of the bout (every hit of its table finds its victim's
+    reaction inside the bout)."""
+    styles = (style(CFG, "long"), style(CFG, "short"))
+    past_the_bell = 0
+    for seconds in np.arange(2.0, 6.01, 0.25):
+        bout = run_bout(lib, styles, RULES, float(seconds), 3, start_distance=0.9)
+        t, s = bout.table(), bout.summary
+        for r in t[t.hit_landed == True].itertuples():  # noqa: E712
+            assert len(t[(t.fighter != r.fighter) & (t.category == "reaction")
+                         & (t.start_t >= r.start_t) & (t.start_t < seconds)]), r
+        resolved = sum(b.hits + b.defenses for b in (bout.final.a, bout.final.b))
+        counted = sum(s["hits"].values()) + sum(s["defenses"].values())
+        assert counted <= resolved
+        past_the_bell += counted < resolved
+    assert past_the_bell  # some of these bouts had a strike resolved after the bell
+
+
 def test_packing_keeps_every_field(states, answers):
     n = len(states[0].a.usage)
     for s in states[:5] + answers[:2]:
@@ -303,17 +341,19 @@ def test_a_nested_reply_is_the_opponents_own_choice(lib, states):
     model, replies = BoutGame(lib, styles, nested), _Replies(BoutGame(lib, styles, nested),
                                                              nested)
     opponent = CompiledPlanner(lib, styles, RULES)  # B's own search, as it plays
-    checked = 0
+    checked = wide = 0
     for state in states[:12]:
         if BoutGame.side(state) != 0:
             continue
+        own = [m.label for m in model.for_decision(state).moves(state)]
         game = _Nested(model.for_decision(state), replies, 0)
         mine = game.moves(state)
-        assert len(mine) > 1  # the decider's own moves: its beam
+        assert [m.label for m in mine] == own  # the decider's own moves: its beam
+        wide += len(mine) > 1
         for move in mine[:3]:
             child = move.child
             if BoutGame.side(child) == 1 and not model.is_terminal(child):
                 (reply,) = game.moves(child)  # B's moves in A's tree: the one it would play
                 assert reply.label == opponent.run(child).label
                 checked += 1
-    assert checked >= 3
+    assert checked >= 3 and wide >= 2

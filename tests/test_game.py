@@ -49,6 +49,8 @@ def toy_game(a="short", b="short", beam=None, **rules):
     styles = [style(CFG, a), style(CFG, b)]
     if beam is not None:
         styles = [dataclasses.replace(st, beam=beam) for st in styles]
+    if "half_life_s" in rules:  # every fighter at the rules' half-life, not its style's share
+        styles = [dataclasses.replace(st, half_life_s=None) for st in styles]
     return BoutGame(toy_library(), tuple(styles), dataclasses.replace(RULES, **rules))
 
 
@@ -321,6 +323,10 @@ def test_style_and_rule_errors_name_the_field():
     with pytest.raises(StyleError, match="planner.answer_from must be a list of idle, "
                                          "transition, defense, got 'guard'"):
         load_rules({**CFG, "answer_from": "guard"})
+    with pytest.raises(StyleError, match="planner.half_life_share must be >= 0"):
+        style({**CFG, "half_life_share": -0.5}, "long")
+    with pytest.raises(StyleError, match="planner.styles.x.half_life_s must be a number"):
+        load_styles({"styles": {"x": {**good, "half_life_s": "long"}}})
 
 
 def test_states_are_immutable_and_hashable():
@@ -358,6 +364,38 @@ def test_later_effects_count_less_by_the_half_life():
     w4, w2 = 0.5 ** (0.2 / 0.4), 0.5 ** (0.2 / 0.2)
     assert d[0.0] != pytest.approx(d[0.4])
     assert (d[0.0] - d[0.4]) / (d[0.0] - d[0.2]) == pytest.approx((1 - w4) / (1 - w2))
+
+
+def test_each_fighter_weighs_the_future_by_its_own_half_life():
+    """A style's half-life (its own, or planner.half_life_share of its horizon) is what the
+    searches it decides weigh the future with: A's search as one where every style has A's,
+    B's as one where every style has B's."""
+    assert style({**CFG, "half_life_share": 0.5}, "long").half_life(RULES) == pytest.approx(1.5)
+    assert style({**CFG, "half_life_share": 0.5}, "short").half_life(RULES) == pytest.approx(0.5)
+    assert style({**CFG, "half_life_share": 0}, "long").half_life(RULES) == RULES.half_life_s
+    own = {**CFG, "half_life_share": 0.5,
+           "styles": {**CFG["styles"], "long": {**CFG["styles"]["long"], "half_life_s": 0.3}}}
+    assert style(own, "long").half_life(RULES) == pytest.approx(0.3)  # its own wins
+    short = style(CFG, "short")
+    mixed = BoutGame(toy_library(), (dataclasses.replace(short, half_life_s=0.4),
+                                     dataclasses.replace(short, half_life_s=0.2)), RULES)
+    same = {hl: toy_game(half_life_s=hl) for hl in (0.4, 0.2)}
+    s0 = mixed.start(distance=0.7)  # A decides first, a jab in reach
+
+    def delta(game, state, line):
+        game.for_decision(state)
+        s = state
+        for label in line:
+            s = game.choose(s, label).child
+        return s.score - state.score
+
+    assert delta(mixed, s0, ("jab", "guard")) == pytest.approx(
+        delta(same[0.4], s0, ("jab", "guard")))
+    s1 = mixed.for_decision(s0).choose(s0, "step_backward").child  # B decides next
+    assert mixed.to_move(s1) == MIN
+    d = {hl: delta(g, s1, ("jab", "guard")) for hl, g in same.items()}
+    assert d[0.4] != pytest.approx(d[0.2])
+    assert delta(mixed, s1, ("jab", "guard")) == pytest.approx(d[0.2])
 
 
 def test_the_ropes_turn_a_retreat_back_in():
