@@ -30,12 +30,17 @@ class Style:
     wf: float
     wc: float
     beam: tuple[int, ...] = (4, 3, 2)
-    # How far ahead this fighter trusts its own line (s; None: planner.half_life_s).
+    # How far ahead this fighter trusts its own line: its own half-life (s), else this share
+    # of its horizon (planner.half_life_share, when > 0), else planner.half_life_s.
     half_life_s: float | None = None
+    half_life_share: float = 0.0
 
     def half_life(self, rules: Rules) -> float:
         """The half-life this style's searches weigh the future with."""
-        return rules.half_life_s if self.half_life_s is None else self.half_life_s
+        if self.half_life_s is not None:
+            return self.half_life_s
+        return self.half_life_share * self.horizon_s if self.half_life_share > 0 \
+            else rules.half_life_s
 
 
 @dataclass(frozen=True)
@@ -146,6 +151,9 @@ def load_styles(cfg: Mapping[str, Any]) -> dict[str, Style]:
     styles = cfg.get("styles")
     if not isinstance(styles, Mapping) or not styles:
         raise StyleError("planner.styles must map style names to their fields")
+    share = _number("planner.half_life_share", cfg.get("half_life_share", 0.0))
+    if share < 0:
+        raise StyleError(f"planner.half_life_share must be >= 0, got {share!r}")
     out = {}
     for name, fields in styles.items():
         if not isinstance(fields, Mapping):
@@ -157,20 +165,18 @@ def load_styles(cfg: Mapping[str, Any]) -> dict[str, Style]:
                            positive=f in ("horizon_s", "range_m")) for f in _STYLE_FIELDS}
         out[str(name)] = Style(name=str(name), **vals,
                                beam=_widths(f"planner.styles.{name}.beam", fields.get("beam")),
-                               half_life_s=_half_life(cfg, name, fields, vals["horizon_s"]))
+                               half_life_s=_own_half_life(name, fields),
+                               half_life_share=share)
     return out
 
 
-def _half_life(cfg: Mapping[str, Any], name: str, fields: Mapping[str, Any],
-               horizon_s: float) -> float | None:
-    """A style's own half-life: its ``half_life_s``, else ``planner.half_life_share`` of its
-    horizon when that is > 0, else None (``planner.half_life_s``, the same for every style)."""
-    if "half_life_s" in fields:
-        return _number(f"planner.styles.{name}.half_life_s", fields["half_life_s"])
-    share = _number("planner.half_life_share", cfg.get("half_life_share", 0.0))
-    if share < 0:
-        raise StyleError(f"planner.half_life_share must be >= 0, got {share!r}")
-    return share * horizon_s if share > 0 else None
+def _own_half_life(name: str, fields: Mapping[str, Any]) -> float | None:
+    if "half_life_s" not in fields:
+        return None
+    value = _number(f"planner.styles.{name}.half_life_s", fields["half_life_s"])
+    if value < 0:
+        raise StyleError(f"planner.styles.{name}.half_life_s must be >= 0, got {value!r}")
+    return value
 
 
 def style(cfg: Mapping[str, Any], name: str) -> Style:

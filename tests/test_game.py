@@ -50,7 +50,8 @@ def toy_game(a="short", b="short", beam=None, **rules):
     if beam is not None:
         styles = [dataclasses.replace(st, beam=beam) for st in styles]
     if "half_life_s" in rules:  # every fighter at the rules' half-life, not its style's share
-        styles = [dataclasses.replace(st, half_life_s=None) for st in styles]
+        styles = [dataclasses.replace(st, half_life_s=None, half_life_share=0.0)
+                  for st in styles]
     return BoutGame(toy_library(), tuple(styles), dataclasses.replace(RULES, **rules))
 
 
@@ -376,6 +377,9 @@ def test_each_fighter_weighs_the_future_by_its_own_half_life():
     own = {**CFG, "half_life_share": 0.5,
            "styles": {**CFG["styles"], "long": {**CFG["styles"]["long"], "half_life_s": 0.3}}}
     assert style(own, "long").half_life(RULES) == pytest.approx(0.3)  # its own wins
+    # The share follows the horizon: the same style looking 2 s ahead trusts 1 s of it.
+    two = dataclasses.replace(style({**CFG, "half_life_share": 0.5}, "long"), horizon_s=2.0)
+    assert two.half_life(RULES) == pytest.approx(1.0)
     short = style(CFG, "short")
     mixed = BoutGame(toy_library(), (dataclasses.replace(short, half_life_s=0.4),
                                      dataclasses.replace(short, half_life_s=0.2)), RULES)
