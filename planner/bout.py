@@ -58,8 +58,9 @@ class Bout:
     performers: tuple[str, str] = SIDES
     summary: dict[str, Any] = field(default_factory=dict)
     feet: dict[str, Any] = field(default_factory=dict)  # per fighter, set by the export
-    # Per side, the strikes its defenses stopped before the bell (None: the final state's).
-    defenses: tuple[int, int] | None = None
+    # Per side, the strikes its defenses stopped before the bell (set by run_bout; the final
+    # state's counts include those the world resolved after it).
+    defenses: tuple[int, int] = (0, 0)
 
     def summarise(self) -> dict[str, Any]:
         """The summary of the bout as it stands (the export adds its foot figures)."""
@@ -203,8 +204,7 @@ def _track(steps: dict[int, list[Step]], seconds: float, hz: float = 30.0) -> np
 
 def _summary(bout: Bout) -> dict[str, Any]:
     hits = {f: sum(1 for s in bout.steps if s.fighter == f and s.hit_landed) for f in SIDES}
-    stopped = bout.defenses or (bout.final.a.defenses, bout.final.b.defenses)
-    defenses = dict(zip(SIDES, stopped, strict=True))
+    defenses = dict(zip(SIDES, bout.defenses, strict=True))
     counters = {f: sum(1 for s in bout.steps if s.fighter == f and s.counter) for f in SIDES}
     answers = dict.fromkeys(SIDES, 0)  # decisions that answered a strike mid-action
     for st in bout.states:

@@ -46,7 +46,8 @@ S_HORIZON, S_RANGE, S_WL, S_WF, S_WC, S_HALF_LIFE = range(6)
 (R_MIN_SEP, R_MIN_SEP_SQ, R_MAX_TURN, R_COS_BACK, R_LAND, R_REACH_SOFT, R_RANGE_SD, R_FACE,
  R_OVERLAP, R_DURATION_COST, R_USAGE_COST, R_PERCEPTION, R_THEIRS, R_CHANCE, R_CHANCE_LO,
  R_CHANCE_HI, R_SETTLE, R_HORIZON_END, R_T0, R_HALF_LIFE, R_RING) = range(21)
-# R_HORIZON_END and R_T0 (the searched decision's time) are set per search
+# R_HORIZON_END, R_T0 (the searched decision's time) and R_HALF_LIFE (the decider's) are set
+# per search
 # cand[ply, j, field]: one decision's candidates; the last j of each ply is carrying on
 # C_STILL: the distance at the end had the mover stood where it is
 C_END, C_EX, C_EZ, C_EYAW, C_D, C_COS, C_GAIN, C_RANK, C_IMPACT, C_STILL = range(10)
