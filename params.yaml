@@ -254,6 +254,10 @@ planner:
   # keeps the 1-s style's 0.5 s (README "Foresight, measured": this round).
   half_life_s: 0.5
   half_life_share: 0.5
+  # Who decides first when both fighters are due at one instant (the bell, two actions ending
+  # together; also whose strike resolves first when two land together): A or B. The second
+  # decider sees the first's choice and answers it, an edge the experiments alternate.
+  first_at_ties: A
   # The ring (m): a fighter's pelvis ending an action further than this from the ring's
   # centre (the midpoint of the start) costs F_loc as overlapping the other does (2.8: the
   # ropes of a 6.1-m, 20-ft ring). 0: no ring, as in the seed paper. With 2.8 the outboxer
@@ -317,6 +321,10 @@ experiments:
   # performer A's actions out-hit in 95% of infighter pairs and 83% of long pairs whatever
   # the styles (A's strikes land sooner); same keeps that edge out of every style comparison.
   performers: same
+  # Who decides first at ties (planner.first_at_ties): alternate (every fourth bout, so each
+  # side and performers cell has both orders) or A or B in every bout. Always A, the long
+  # pair's side B out-hit in 60-71% of its decided bouts on four of six tables.
+  ties: alternate
   matchups:
     short_vs_short: [short, short]
     long_vs_short: [long, short]

@@ -30,8 +30,8 @@ import yaml
 
 from pipeline.executor import map_jobs
 from planner.bout import run_bout
-from planner.bouts import BoutSpec, _library, alternation
-from planner.styles import load_rules, style
+from planner.bouts import BoutSpec, _library, bout_rules, group_bout
+from planner.styles import style
 from planner.verdicts import wilson
 
 # (spec, tables, planner params, the first style's side, world)
@@ -40,7 +40,7 @@ Job = tuple[BoutSpec, str, dict[str, Any], str, str]
 
 def _one(job: Job) -> dict[str, Any]:
     spec, curated, cfg, first, world = job
-    lib, rules = _library(curated), load_rules(cfg)
+    lib, rules = _library(curated), bout_rules(spec, cfg)
     styles = (style(cfg, spec.a), style(cfg, spec.b))
     bout = run_bout(lib, styles, rules, spec.seconds, spec.seed, bout_id=spec.bout_id,
                     performers=spec.performers, drawn=world == "drawn")
@@ -96,11 +96,8 @@ def probe(curated: Path, params: dict[str, Any], first: str, second: str, bouts:
     ex = params["experiments"]
     jobs_list: list[Job] = []
     for k in range(bouts):
-        side, performers = alternation(k, str(ex.get("performers", "same")))
-        a, b = (name, second) if side == "A" else (second, name)
-        jobs_list.append((BoutSpec(f"probe_{k:02d}", a, b, float(ex["seconds"]),
-                                   int(ex["seed"]) + k, performers),
-                          str(Path(curated).resolve()), cfg, side, world))
+        spec, side = group_bout(f"probe_{k:02d}", name, second, k, ex)
+        jobs_list.append((spec, str(Path(curated).resolve()), cfg, side, world))
     res = map_jobs(_one, jobs_list, jobs=jobs, names=[j[0].bout_id for j in jobs_list])
     h = np.array([r["hits"] for r in res], dtype=float)
     out: dict[str, Any] = {"first": name, "second": second, "bouts": bouts,

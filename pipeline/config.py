@@ -287,6 +287,7 @@ class PlannerConfig:
     budget: Budget
     styles: dict[str, StyleConfig]
     half_life_share: float | None = bounds(ge=0, le=10, optional=True)  # of the horizon
+    first_at_ties: Literal["A", "B"] = "A"  # who decides first when both are due together
 
 
 @dataclass(frozen=True)
@@ -312,6 +313,8 @@ class ExperimentsConfig:
     matchups: dict[str, tuple[str, str]]
     # Whose actions the two fighters play: one performer's for both (A's, then B's) or crossed.
     performers: Literal["same", "crossed"] = "same"
+    # Who decides first at ties: alternating every fourth bout, or always A or B.
+    ties: Literal["alternate", "A", "B"] = "alternate"
     # The horizon curve: horizon_style at each horizon against horizon_against (at
     # horizon_against_s when given, its beam unchanged).
     horizons: tuple[float, ...] | None = bounds(gt=0, optional=True)

@@ -207,9 +207,8 @@ def _summary(bout: Bout) -> dict[str, Any]:
     defenses = dict(zip(SIDES, bout.defenses, strict=True))
     counters = {f: sum(1 for s in bout.steps if s.fighter == f and s.counter) for f in SIDES}
     answers = dict.fromkeys(SIDES, 0)  # decisions that answered a strike mid-action
-    for st in bout.states:
-        side = BoutGame.side(st)
-        answers[SIDES[side]] += answering(st[side])
+    for st, decision in zip(bout.states, bout.decisions, strict=True):
+        answers[decision.fighter] += answering(st[SIDES.index(decision.fighter)])
     d = np.hypot(bout.track[:, 4] - bout.track[:, 1], bout.track[:, 5] - bout.track[:, 2])
     return {
         "bout_id": bout.bout_id, "seed": bout.seed, "styles": dict(zip(SIDES, bout.styles,

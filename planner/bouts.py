@@ -22,7 +22,7 @@ from pipeline.schemas import BOUT_SCHEMA, table_from_frame
 from planner.bout import Bout, run_bout
 from planner.export import export_bvh, feet_report, pool_feet
 from planner.library import ActionLibrary, load_library
-from planner.styles import Rules, StyleError, load_rules, style
+from planner.styles import TIE_SIDES, Rules, StyleError, load_rules, style
 
 
 @dataclass(frozen=True)
@@ -33,6 +33,7 @@ class BoutSpec:
     seconds: float
     seed: int
     performers: tuple[str, str] = ("A", "B")  # whose actions sides A and B play
+    first_at_ties: str | None = None  # who decides first at a tie (None: the rules')
 
 
 def write_bout(bout: Bout, out: Path, raw: Path, curated: Path, blend_s: float,
@@ -131,13 +132,24 @@ def _library(curated: str) -> ActionLibrary:
     return load_library(Path(curated))
 
 
+def bout_rules(spec: BoutSpec, cfg: Mapping[str, Any]) -> Rules:
+    """The planner section ``cfg``'s rules, with the bout's own order at ties if it has one."""
+    rules: Rules = load_rules(cfg)
+    if spec.first_at_ties is None:
+        return rules
+    if spec.first_at_ties not in TIE_SIDES:
+        raise StyleError(f"bout {spec.bout_id}: first_at_ties must be one of "
+                         f"{', '.join(TIE_SIDES)}, got {spec.first_at_ties!r}")
+    return dataclasses.replace(rules, first_at_ties=spec.first_at_ties)
+
+
 def play(spec: BoutSpec, curated: Path, cfg: Mapping[str, Any], search: str = "alphabeta",
          engine: str = "compiled", progress: Callable[[float], None] | None = None,
          library: ActionLibrary | None = None) -> Bout:
     """Plan the bout ``spec`` on the curated tables with the planner section ``cfg`` (or on
     ``library``, one already loaded from them)."""
     lib = library if library is not None else _library(str(Path(curated).resolve()))
-    rules: Rules = load_rules(cfg)
+    rules = bout_rules(spec, cfg)
     return run_bout(lib, (style(cfg, spec.a), style(cfg, spec.b)), rules, spec.seconds,
                     spec.seed, search=search, bout_id=spec.bout_id, engine=engine,
                     performers=spec.performers, progress=progress)
@@ -198,6 +210,7 @@ def _one(job: Job) -> dict[str, Any]:
     second = "B" if first == "A" else "A"
     after = _hits_after_step(bout.table())
     return {"seed": spec.seed, "first_side": first, "performers": list(spec.performers),
+            "first_at_ties": spec.first_at_ties,
             "hits": [s["hits"][first], s["hits"][second]],
             "defenses": [s["defenses"][first], s["defenses"][second]],
             "counters": [s["counters"][first], s["counters"][second]],
@@ -243,6 +256,29 @@ def alternation(k: int, performers: str = "same") -> tuple[str, str]:
     return first, (("A", "B") if k % 4 < 2 else ("B", "A"))
 
 
+TIE_DESIGNS = ("alternate", *TIE_SIDES)
+
+
+def tie_side(k: int, ties: str = "alternate") -> str:
+    """Who decides first at ties in bout ``k`` of a group: ``alternate`` switches every
+    fourth bout, so each of ``alternation``'s four (side, performers) cells has either
+    order equally often over eight bouts; "A" or "B" always."""
+    if ties not in TIE_DESIGNS:
+        raise ValueError(f"experiments.ties: expected one of {', '.join(TIE_DESIGNS)}, "
+                         f"found {ties!r}")
+    return ties if ties != "alternate" else TIE_SIDES[(k // 4) % 2]
+
+
+def group_bout(bout_id: str, first: str, second: str, k: int,
+               ex: Mapping[str, Any]) -> tuple[BoutSpec, str]:
+    """Bout ``k`` of a group of styles ``first`` and ``second`` under the experiments
+    section ``ex`` (its seconds, seed and designs), and the side ``first`` fights on."""
+    side, performers = alternation(k, str(ex.get("performers", "same")))
+    a, b = (first, second) if side == "A" else (second, first)
+    return BoutSpec(bout_id, a, b, float(ex["seconds"]), int(ex["seed"]) + k, performers,
+                    tie_side(k, str(ex.get("ties", "alternate")))), side
+
+
 def horizon_styles(params: Mapping[str, Any]) -> dict[str, float]:
     """The horizon curve's styles (name -> horizon): ``experiments.horizon_style`` with each
     of ``experiments.horizons``, everything else (the beam too) unchanged."""
@@ -263,10 +299,11 @@ def horizon_opponent(params: Mapping[str, Any]) -> tuple[str, float | None]:
 def experiment_jobs(curated: Path, params: Mapping[str, Any], engine: str = "compiled",
                     raw: Path | None = None) -> tuple[list[Job], list[str], list[str]]:
     """Every experiment bout as a job, its bout id and its group (a matchup or a point of the
-    horizon curve): ``experiments.bouts`` per group, sides and performers alternating."""
+    horizon curve): ``experiments.bouts`` per group, sides, performers and the order at ties
+    alternating."""
     cfg = dict(params["planner"])
     ex = params["experiments"]
-    n, seconds, seed0 = int(ex["bouts"]), float(ex["seconds"]), int(ex["seed"])
+    n = int(ex["bouts"])
     groups = {str(k): (str(v[0]), str(v[1])) for k, v in ex["matchups"].items()}
     curve = horizon_styles(params)
     if curve:
@@ -285,9 +322,7 @@ def experiment_jobs(curated: Path, params: Mapping[str, Any], engine: str = "com
     jobs_list, names, of = [], [], []
     for name, (a, b) in groups.items():
         for k in range(n):
-            first, performers = alternation(k, str(ex.get("performers", "same")))
-            sa, sb = (a, b) if first == "A" else (b, a)
-            spec = BoutSpec(f"{name}_{k:02d}", sa, sb, seconds, seed0 + k, performers)
+            spec, first = group_bout(f"{name}_{k:02d}", a, b, k, ex)
             # The feet are measured on the matchups only: stitching costs more than planning.
             jobs_list.append((spec, str(Path(curated).resolve()), cfg, (a, b), engine, first,
                               feet if name in ex["matchups"] else None))
@@ -392,9 +427,9 @@ def experiments_html(report: dict[str, Any]) -> str:
         fig.update_xaxes(title_text="horizon (s)", row=2, col=2)
         fig.update_yaxes(range=[0, 1.05], row=2, col=2)
     fig.update_layout(barmode="group", height=800, title=(
-        f"{report['bouts_per_matchup']} bouts of {report['seconds']:g} s per matchup (sides "
-        f"and performers alternate); error bars: 95% intervals (t for means, Wilson for "
-        f"shares)"))
+        f"{report['bouts_per_matchup']} bouts of {report['seconds']:g} s per matchup (sides, "
+        f"performers and who decides first at ties alternate); error bars: 95% intervals (t "
+        f"for means, Wilson for shares)"))
     verdicts = "".join(
         f"<tr><td>{escape(name)}</td><td>{'holds' if c['holds'] else 'does not hold'}</td>"
         f"<td>{escape(c['verdict'])}</td><td><code>{escape(_figures(c))}</code></td></tr>"

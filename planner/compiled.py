@@ -88,7 +88,7 @@ class CompiledPlanner:
         search = search or self.search
         if deepening is None:
             deepening = deepens(self.rules)
-        side = BoutGame.side(state)
+        side = self.model.side(state)
         self._stack[0] = pack_state(state, self._n)
         t0 = time.perf_counter()
         budget_s = self.rules.budget_s if seconds is None else seconds
@@ -136,7 +136,7 @@ class CompiledPlanner:
         if result.label is None:
             raise RuntimeError(f"no move found at t={state.t:.3f} s")
         move = self.model.for_decision(state).choose(state, result.label)
-        return move, Decision(SIDES[BoutGame.side(state)], state.t, result.label, result.value,
+        return move, Decision(SIDES[self.model.side(state)], state.t, result.label, result.value,
                               result.nodes, result.cutoffs, result.table_hits, result.depth,
                               result.complete, result.seconds)
 

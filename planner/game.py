@@ -96,6 +96,12 @@ def due(body: Body) -> float:
     return body.alert if body.alert < body.end else body.end
 
 
+def decider(state: State, first: int = 0) -> int:
+    """The side that decides at ``state``: the one due first; at a tie, ``first``."""
+    da, db = due(state.a), due(state.b)
+    return 0 if da < db or (da == db and first == 0) else 1
+
+
 def answering(body: Body) -> bool:
     """Whether ``body``'s next decision is an answer (mid-action, to the opponent's strike)."""
     return body.alert < body.end
@@ -313,6 +319,7 @@ class BoutGame:
             and bool(self._defense[side][list(self.choices[side].get(i, ()))].any())
             for i in range(n)]) for side in (0, 1)]
         self._cos_back = math.cos(rules.back_turn_rad)
+        self.first = 0 if rules.first_at_ties == "A" else 1  # the side first at a tie
         self._moves: dict[State, list[Move]] = {}
         self.t0 = 0.0
         self.ply0 = 0  # decisions taken before the searched one (sum of usage counts)
@@ -390,9 +397,9 @@ class BoutGame:
         self._moves = {}
         return self
 
-    @staticmethod
-    def side(state: State) -> int:
-        return 0 if due(state.a) <= due(state.b) else 1  # simultaneity rule: A first
+    def side(self, state: State) -> int:
+        """Who decides at ``state`` (``decider`` under rules.first_at_ties)."""
+        return decider(state, self.first)
 
     def to_move(self, state: State) -> int:
         return MAX if self.side(state) == 0 else MIN
@@ -651,7 +658,7 @@ class BoutGame:
         ti = min(a.impact, b.impact)
         if ti > t_dec or ti == INF:
             return None
-        side = 0 if a.impact <= b.impact else 1
+        side = 0 if a.impact < b.impact or (a.impact == b.impact and self.first == 0) else 1
         attacker = state[side]
         p, _ = self._chance(attacker, state[1 - side], self.kinds[side][attacker.label], ti)
         return side, ti, p

@@ -45,7 +45,7 @@ S_HORIZON, S_RANGE, S_WL, S_WF, S_WC, S_HALF_LIFE = range(6)
 # rules[field]
 (R_MIN_SEP, R_MIN_SEP_SQ, R_MAX_TURN, R_COS_BACK, R_LAND, R_REACH_SOFT, R_RANGE_SD, R_FACE,
  R_OVERLAP, R_DURATION_COST, R_USAGE_COST, R_PERCEPTION, R_THEIRS, R_CHANCE, R_CHANCE_LO,
- R_CHANCE_HI, R_SETTLE, R_HORIZON_END, R_T0, R_HALF_LIFE, R_RING) = range(21)
+ R_CHANCE_HI, R_SETTLE, R_HORIZON_END, R_T0, R_HALF_LIFE, R_RING, R_FIRST) = range(22)
 # R_HORIZON_END, R_T0 (the searched decision's time) and R_HALF_LIFE (the decider's) are set
 # per search
 # cand[ply, j, field]: one decision's candidates; the last j of each ply is carrying on
@@ -265,7 +265,7 @@ def pending(row, g):  # type: ignore[no-untyped-def]
     ti = min(row[a + IMPACT], row[b + IMPACT])
     if ti > t_dec or ti == INF:
         return -1, 0.0, 0.0
-    side = 0 if row[a + IMPACT] <= row[b + IMPACT] else 1
+    side = _first(row[a + IMPACT], row[b + IMPACT], rules)
     att, vic = BODY + BODY_WIDTH * side, BODY + BODY_WIDTH * (1 - side)
     p, _ = _chance(row, att, vic, kind[side, int(row[att + LABEL]), K_REACH],
                    kind[side, int(row[att + LABEL]), K_SHARE], ti, answer, latest,
@@ -334,8 +334,15 @@ def _due(row, b: int) -> float:  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def side_of(row) -> int:
-    return 0 if _due(row, BODY) <= _due(row, BODY + BODY_WIDTH) else 1
+def _first(ta: float, tb: float, rules) -> int:  # type: ignore[no-untyped-def]
+    """The side whose time ``ta`` (A's) or ``tb`` comes first; at a tie, R_FIRST's."""
+    return 0 if ta < tb or (ta == tb and rules[R_FIRST] == 0.0) else 1
+
+
+@njit(cache=True)
+def side_of(row, rules) -> int:  # type: ignore[no-untyped-def]
+    """BoutGame.side: who decides at ``row``."""
+    return _first(_due(row, BODY), _due(row, BODY + BODY_WIDTH), rules)
 
 
 @njit(cache=True)
@@ -535,7 +542,7 @@ def expand(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
     stack, cand, meta, moves, keep = w[0], w[1], w[2], w[3], w[5]
     beam, rules = g[9], g[10]
     row = stack[ply]
-    side = side_of(row)
+    side = side_of(row, rules)
     n_labels = (stack.shape[1] - USAGE) // 2
     n = candidates(row, side, g, cand, meta, ply, n_labels)
     root = int(ctl[CTL_ROOT_SIDE])
@@ -704,7 +711,7 @@ def _mm_enter(w, g, ctl, ctr, fr, ply: int, depth: int):  # type: ignore[no-unty
         if ply > ctr[N_DEEPEST]:
             ctr[N_DEEPEST] = ply
         return True, row[SCORE]
-    side = side_of(row)
+    side = side_of(row, g[10])
     fi[ply, I_DEPTH], fi[ply, I_K], fi[ply, I_COUNT] = depth, 0, expand(w, g, ctl, ply)
     fi[ply, I_BEST_AT], fi[ply, I_SIDE] = -1, side
     ff[ply, F_BEST] = -INF if side == 0 else INF
@@ -781,7 +788,7 @@ def _enter(w, g, t, tp, ctl, ctr, fr, ply: int, depth: int, alpha: float, beta: 
                     ctr[N_CUTS] += 1
                 return False, v
             first = t[5][at]
-    side = side_of(row)
+    side = side_of(row, g[10])
     count = expand(w, g, ctl, ply)
     if use_table and not 0 <= first < count:
         first = _hinted(w, tp, ctr, ply, keys[ply], count)
@@ -923,7 +930,7 @@ def reply(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
     row, inner = w[0][ply], iw[0]
     for i in range(row.shape[0]):
         inner[0, i] = row[i]
-    side, t = side_of(row), time_of(row)
+    side, t = side_of(row, rules), time_of(row)
     taken = 0.0
     for i in range(USAGE, row.shape[0]):
         taken += row[i]
@@ -958,7 +965,7 @@ def expand_nested(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
     that one by its own beam, as ``own``). So only one fighter of a bout nests, and its
     model of the other is exact: the other searches plainly."""
     count = expand(w, g, ctl, ply)
-    side, me, style = side_of(w[0][ply]), int(ctl[CTL_ROOT_SIDE]), g[8]
+    side, me, style = side_of(w[0][ply], g[10]), int(ctl[CTL_ROOT_SIDE]), g[8]
     if side == me or style[side, S_HORIZON] >= style[me, S_HORIZON]:
         return count
     w[3][ply, 0] = reply(w, g, ctl, ply)

@@ -89,6 +89,10 @@ class Rules:
     # The categories whose action a fighter may cut short to answer a strike (its answer
     # decision, perception_s after the launch).
     answer_from: tuple[str, ...] = ("idle", "transition")
+    # Who decides first when both fighters decide at one instant (the bell, two actions
+    # ending together), and whose strike resolves first when two land together. The second
+    # decider sees the first's choice, an edge: the experiments alternate it.
+    first_at_ties: str = "A"
 
 
 _STYLE_FIELDS = ("horizon_s", "range_m", "wl", "wf", "wc")  # and beam
@@ -105,6 +109,7 @@ def _number(where: str, value: Any, *, positive: bool = False) -> float:
 OPPONENT_MODELS = ("own", "theirs", "nested")
 LANDING_MODELS = ("threshold", "chance")
 HORIZON_STRIKES = ("expected", "ignore")
+TIE_SIDES = ("A", "B")
 ANSWER_FROM = ("idle", "transition", "defense")  # categories an answer may cut short
 
 
@@ -236,4 +241,5 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
         ring_m=_number("planner.ring_m", cfg.get("ring_m", 0.0)),
         answer_from=_categories("planner.answer_from",
                                 cfg.get("answer_from", ["idle", "transition"])),
+        first_at_ties=_choice("planner.first_at_ties", cfg.get("first_at_ties", "A"), TIE_SIDES),
     )

@@ -20,14 +20,17 @@ from pipeline.schemas import BOUT_SCHEMA
 from planner.bouts import (
     BoutSpec,
     alternation,
+    bout_rules,
     bout_specs,
     experiment_jobs,
     play,
     run_experiments,
+    tie_side,
     write_bout,
 )
 from planner.export import FADE_SPEED_MPS, _fade_frames, load_source, pick_clips, stitch
 from planner.library import load_library
+from planner.styles import StyleError
 
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
@@ -168,19 +171,37 @@ def test_sides_and_performers_alternate_over_four_bouts():
         alternation(0, "mixed")
 
 
-def test_the_rules_favour_neither_side(data):
+@pytest.mark.parametrize(("styles", "performers"), [(("long", "short"), ("A", "B")),
+                                                     (("long", "long"), ("A", "A"))])
+def test_the_rules_favour_neither_side(data, styles, performers):
     # A bout seen from the other corner (each fighter keeps its style, its performer's
-    # actions and the seed; only the sides swap) is the same bout: what a side wins in the
-    # experiments is the seeds' and the performers' doing, not the rules'.
+    # actions and the seed; the sides swap, and so does who decides first at ties) is the
+    # same bout: what a side wins in the experiments is the seeds' and the performers'
+    # doing, not the rules'.
     cfg = PARAMS["planner"]
-    here = play(BoutSpec("m0", "long", "short", 8.0, 40, ("A", "B")), data / "curated",
-                cfg).summary
-    there = play(BoutSpec("m1", "short", "long", 8.0, 40, ("B", "A")), data / "curated",
-                 cfg).summary
+    here = play(BoutSpec("m0", *styles, 8.0, 40, performers, "A"), data / "curated", cfg)
+    there = play(BoutSpec("m1", *styles[::-1], 8.0, 40, performers[::-1], "B"),
+                 data / "curated", cfg)
     swap = {"A": "B", "B": "A"}
     for key in ("hits", "defenses", "counters", "attacks"):
-        assert there[key] == {swap[f]: v for f, v in here[key].items()}, key
-    assert sum(here["attacks"].values()) > 0
+        assert there.summary[key] == {swap[f]: v for f, v in here.summary[key].items()}, key
+    assert sum(here.summary["attacks"].values()) > 0
+    # At the bell both are due: the tie order picks who decides first.
+    assert (here.decisions[0].fighter, there.decisions[0].fighter) == ("A", "B")
+    assert [(d.t, swap[d.fighter], d.label) for d in here.decisions] == \
+        [(d.t, d.fighter, d.label) for d in there.decisions]
+
+
+def test_the_tie_order_alternates_within_each_side_and_performers_cell():
+    cells: dict[tuple, list[str]] = {}
+    for k in range(8):
+        cells.setdefault(alternation(k, "same"), []).append(tie_side(k))
+    assert len(cells) == 4 and all(sorted(v) == ["A", "B"] for v in cells.values())
+    assert [tie_side(k, "B") for k in range(3)] == ["B"] * 3
+    with pytest.raises(ValueError, match="experiments.ties: expected one of alternate, A, B"):
+        tie_side(0, "coin")
+    with pytest.raises(StyleError, match="bout t: first_at_ties must be one of A, B, got 'C'"):
+        bout_rules(BoutSpec("t", "long", "short", 5.0, 1, ("A", "B"), "C"), PARAMS["planner"])
 
 
 def test_minimax_and_alphabeta_give_the_identical_bout(data):

@@ -21,7 +21,7 @@ from planner import kernel
 from planner.bout import run_bout
 from planner.compiled import CompiledPlanner
 from planner.decide import Planner, make_planner
-from planner.game import BoutGame, answering
+from planner.game import BoutGame, answering, decider
 from planner.library import load_library
 from planner.packed import pack_state, unpack_state
 from planner.search import Searcher, minimax
@@ -56,7 +56,7 @@ def states(lib):
 @pytest.fixture(scope="module")
 def answers(states):
     """The states among them where a fighter answers a strike mid-action."""
-    picked = [s for s in states if answering(s[BoutGame.side(s)])]
+    picked = [s for s in states if answering(s[decider(s)])]
     assert len(picked) >= 3  # the game's answer decisions happen in real bouts
     return picked
 
@@ -231,7 +231,7 @@ def test_answers_from_guard_only_are_the_same_bouts_in_both_engines(lib):
     def answered_from(bout):
         game = BoutGame(lib, styles, RULES)
         return {game.kinds[side][s[side].label].category for s in bout.states
-                for side in (BoutGame.side(s),) if answering(s[side])}
+                for side in (decider(s),) if answering(s[side])}
 
     assert answered_from(bouts["compiled"]) == {"idle"}
     default = run_bout(lib, styles, RULES, 8.0, 11, start_distance=1.1, engine="compiled")
@@ -255,6 +255,23 @@ def test_each_style_s_half_life_is_the_same_bouts_in_both_engines(lib):
     default = run_bout(lib, common, RULES, 8.0, 11, start_distance=1.1, engine="compiled")
     assert ([d.value for d in default.decisions]
             != pytest.approx([d.value for d in bouts["compiled"].decisions]))
+
+
+def test_b_first_at_ties_is_the_same_bouts_in_both_engines(lib):
+    """planner.first_at_ties: the kernel reads the tie order from the packed rules, for who
+    decides and whose strike resolves first, as the game does."""
+    styles = (style(CFG, "short"), style(CFG, "short"))
+    b_first = dataclasses.replace(RULES, first_at_ties="B")
+    bouts = {e: run_bout(lib, styles, b_first, 8.0, 5, start_distance=0.9, engine=e,
+                         performers=("A", "A"))  # one performer's guard: both due together
+             for e in ("reference", "compiled")}
+    assert bouts["reference"].table().equals(bouts["compiled"].table())
+    assert ([(d.fighter, d.nodes) for d in bouts["reference"].decisions]
+            == [(d.fighter, d.nodes) for d in bouts["compiled"].decisions])
+    assert bouts["compiled"].decisions[0].fighter == "B"
+    a_first = run_bout(lib, styles, RULES, 8.0, 5, start_distance=0.9, engine="compiled",
+                       performers=("A", "A"))
+    assert not a_first.table().equals(bouts["compiled"].table())
 
 
 def test_a_strike_landing_after_the_bell_counts_for_nothing(lib):
@@ -318,16 +335,16 @@ def test_the_nested_opponent_model_matches_the_reference(lib, states, answers):
             d2.nodes, d2.cutoffs, d2.table_hits, d2.depth, d2.complete)
         plain = own.run(s, hints=False)
         mine = fast.run(s, hints=False)
-        if BoutGame.side(s) == 1:  # the 0.8-s fighter does not nest: "own" to the last bit
+        if decider(s) == 1:  # the 0.8-s fighter does not nest: "own" to the last bit
             assert (mine.label, mine.value, mine.nodes) == (plain.label, plain.value,
                                                             plain.nodes)
         else:
             changed += (mine.value, mine.nodes) != (plain.value, plain.nodes)
     assert changed  # modelling the opponent's own search is another model
-    assert {BoutGame.side(s) for s in states[:8]} == {0, 1}
+    assert {decider(s) for s in states[:8]} == {0, 1}
     ref_mm, fast_mm = (Planner(lib, styles, nested, "minimax"),
                        CompiledPlanner(lib, styles, nested, "minimax"))
-    for s in [s for s in states[:8] if BoutGame.side(s) == 0][:2]:
+    for s in [s for s in states[:8] if decider(s) == 0][:2]:
         (m1, d1), (m2, d2) = ref_mm.decide(s), fast_mm.decide(s)
         assert (m1.label, d1.nodes) == (m2.label, d2.nodes)
         assert d1.value == pytest.approx(d2.value, abs=1e-9)
@@ -343,7 +360,7 @@ def test_a_nested_reply_is_the_opponents_own_choice(lib, states):
     opponent = CompiledPlanner(lib, styles, RULES)  # B's own search, as it plays
     checked = wide = 0
     for state in states[:12]:
-        if BoutGame.side(state) != 0:
+        if decider(state) != 0:
             continue
         own = [m.label for m in model.for_decision(state).moves(state)]
         game = _Nested(model.for_decision(state), replies, 0)
@@ -352,7 +369,7 @@ def test_a_nested_reply_is_the_opponents_own_choice(lib, states):
         wide += len(mine) > 1
         for move in mine[:3]:
             child = move.child
-            if BoutGame.side(child) == 1 and not model.is_terminal(child):
+            if decider(child) == 1 and not model.is_terminal(child):
                 (reply,) = game.moves(child)  # B's moves in A's tree: the one it would play
                 assert reply.label == opponent.run(child).label
                 checked += 1

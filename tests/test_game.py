@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from planner.game import CARRY_ON, BoutGame, State, answering, position, striking
+from planner.game import CARRY_ON, BoutGame, State, answering, decider, position, striking
 from planner.library import build_library
 from planner.search import MAX, MIN, Searcher, minimax
 from planner.styles import StyleError, load_rules, load_styles, style
@@ -306,6 +306,23 @@ def test_real_state_equality_of_minimax_and_alphabeta_on_toy_trees():
         got = Searcher(game, order=order, use_table=table).search(s0, 64)
         assert (got.value, got.move.label) == (want.value, want.move.label)
         assert got.stats.nodes < want.stats.nodes
+
+
+def test_the_tie_order_picks_who_decides_and_whose_strike_lands_first():
+    # Both guards end at 0.5 s; both jab then, so the two impacts coincide too.
+    for first, side, hit in (("A", 0, "b"), ("B", 1, "a")):
+        game = toy_game(first_at_ties=first)
+        s0 = game.start(distance=0.6)
+        assert game.side(s0) == decider(s0, side) == side and s0.t == pytest.approx(0.5)
+        s1 = game.for_decision(s0).choose(s0, "jab").child
+        assert game.side(s1) == 1 - side and s1.t == pytest.approx(0.5)
+        s2 = game.for_decision(s1).choose(s1, "jab").child
+        # The first side's jab resolves first and cuts the other's short: one hit, not two.
+        victim, striker = getattr(s2, hit), getattr(s2, "a" if hit == "b" else "b")
+        assert game.labels[victim.label] == "head_hit" and striker.hits == 1
+        assert victim.hits == 0
+    with pytest.raises(StyleError, match="planner.first_at_ties must be one of A, B, got 'C'"):
+        load_rules({**CFG, "first_at_ties": "C"})
 
 
 def test_style_and_rule_errors_name_the_field():
