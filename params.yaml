@@ -286,7 +286,7 @@ planner:
   # deepening under the node budget (a time limit always deepens); off (the default), one
   # search to the horizon: over whole bouts it visits 65-67% of minimax's nodes with the
   # styles' beams against 126-209% when deepening (README "The planner, measured"). table_entries
-  # bounds the compiled engine's transposition tables (two of them, 56 bytes an entry). hints:
+  # bounds the compiled engine's transposition tables (two of them, 64 bytes an entry). hints:
   # each decision tries first the moves the previous decision found best (the trees overlap;
   # the same bouts with fewer nodes). 100,000 nodes: a long decision at [12, 8, 4, 2] took up
   # to 13,600 on the default tables but ran out of 20,000 on small ones. A search that runs

@@ -156,11 +156,14 @@ def _work(width: int, m: int) -> tuple[np.ndarray, ...]:
 
 
 def _table(size: int) -> tuple[np.ndarray, ...]:
-    """A transposition table of ``size`` slots: keys, generations (-1: none yet), depths,
-    values, flags, best positions, best candidates."""
-    return (np.zeros(size, dtype=np.uint64), np.full(size, -1, dtype=np.int64),
-            np.zeros(size, dtype=np.int64), np.zeros(size), np.zeros(size, dtype=np.int64),
-            np.zeros(size, dtype=np.int64), np.zeros(size, dtype=np.int64))
+    """A transposition table of ``size`` slots (kernel.TB_*): one 64-byte row a slot, on a
+    cache line of its own, as int64 (generation -1: none yet), uint64 (the key) and float64
+    (the value) views of the same memory."""
+    raw = np.zeros(size * kernel.TB_WIDTH + 8, dtype=np.int64)
+    skip = (-raw.ctypes.data % 64) // 8  # rows start at a 64-byte boundary
+    ints = raw[skip:skip + size * kernel.TB_WIDTH].reshape(size, kernel.TB_WIDTH)
+    ints[:, kernel.TB_GEN] = -1
+    return ints, ints.view(np.uint64), ints.view(np.float64)
 
 
 def _frames() -> tuple[np.ndarray, ...]:

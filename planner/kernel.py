@@ -11,7 +11,7 @@ the C library's differ by an ulp now and then, which is why equality is checked 
 
 A state is one float64 row (layout below, packing in planner.packed); a search keeps one row
 per ply in ``stack`` and one set of candidate moves per ply, so nothing is allocated while it
-runs. The transposition table is bounded: ``keys``/``gens``/... arrays of a fixed size, a
+runs. The transposition table is bounded: rows of a fixed-size block (``TB_*`` fields), a
 64-bit hash of the row as key, slots reused by later decisions through a generation number.
 """
 
@@ -68,39 +68,52 @@ N_COUNTERS = 11
 EXACT, LOWER, UPPER = 0, 1, 2
 WHOLE = 2**62  # table depth of a subtree searched to its end
 PROBE = 8  # slots tried per key before the shallowest is replaced
+# A table is one (slots, 8) block of 64-byte rows seen three ways (int64, uint64 for the key,
+# float64 for the value), so a probe reads one cache line, not one per field: with a field
+# per array, the 15-MB tables cost a cache miss for each.
+TB_KEY, TB_GEN, TB_DEPTH, TB_FLAG, TB_BEST, TB_SLOT, TB_VALUE = range(7)
+TB_WIDTH = 8
+
+
+# Every function here: cached on disk; division as numpy has it (no Python-style zero checks
+# in the hot loops; the reference raises where a zero would reach one); and no runtime
+# reference counting (numba's internal _nrt flag, the version pinned by the lock): nothing
+# here allocates, and the atomic increments numba adds for each array a function passes
+# on were 45% of a search's time (perf: NRT_incref/NRT_decref).
+_jit = njit(cache=True, error_model="numpy", _nrt=False)
 
 
 # -- geometry (planner.game's position, _at, _wrap, _geom and facing_error)
 
-@njit(cache=True)
+@_jit
 def _wrap(angle: float) -> float:
     return (angle + PI) % TWO_PI - PI
 
 
-@njit(cache=True)
+@_jit
 def _npmax(a: float, b: float) -> float:
     return a if a >= b else b  # numpy.maximum on finite numbers
 
 
-@njit(cache=True)
+@_jit
 def _npmin(a: float, b: float) -> float:
     return a if a <= b else b
 
 
-@njit(cache=True)
+@_jit
 def _position(row, b: int, t: float):  # type: ignore[no-untyped-def]
     """(x, z, yaw) of the body at row offset ``b`` at time ``t`` (game.position)."""
     span = row[b + END] - row[b + START]
     return _along(row, b, 1.0 if span <= 0 else min(max((t - row[b + START]) / span, 0.0), 1.0))
 
 
-@njit(cache=True)
+@_jit
 def _striking(row, b: int, share: float, t: float):  # type: ignore[no-untyped-def]
     """(x, z, yaw) of a striker at its impact (game.striking)."""
     return _position(row, b, t) if share != share else _along(row, b, share)
 
 
-@njit(cache=True)
+@_jit
 def _along(row, b: int, f: float):  # type: ignore[no-untyped-def]
     """(x, z, yaw) the share ``f`` of the way through the body's action (game._along)."""
     return (row[b + X0] + (row[b + X1] - row[b + X0]) * f,
@@ -108,7 +121,7 @@ def _along(row, b: int, f: float):  # type: ignore[no-untyped-def]
             row[b + YAW0] + (row[b + YAW1] - row[b + YAW0]) * f)
 
 
-@njit(cache=True)
+@_jit
 def _at(row, b: int, t: float):  # type: ignore[no-untyped-def]
     """(x, z) as game._at has it (the end point itself for an empty span)."""
     span = row[b + END] - row[b + START]
@@ -119,7 +132,7 @@ def _at(row, b: int, t: float):  # type: ignore[no-untyped-def]
             row[b + Z0] + (row[b + Z1] - row[b + Z0]) * f)
 
 
-@njit(cache=True)
+@_jit
 def _geom(reach: float, ax: float, az: float, ayaw: float, vx: float, vz: float,
           soft: float) -> float:
     rx, rz = vx - ax, vz - az
@@ -129,7 +142,7 @@ def _geom(reach: float, ax: float, az: float, ayaw: float, vx: float, vz: float,
     return inside * _npmax(aim, 0.0)
 
 
-@njit(cache=True)
+@_jit
 def _dl_mul(x: float, y: float):  # type: ignore[no-untyped-def]
     """x * y as an exact pair (Dekker's split product, CPython 3.11's dl_mul)."""
     t = x * 134217729.0
@@ -144,7 +157,7 @@ def _dl_mul(x: float, y: float):  # type: ignore[no-untyped-def]
     return z, p - z + q + xl * yl
 
 
-@njit(cache=True)
+@_jit
 def pyhypot(x: float, y: float) -> float:
     """Python's math.hypot of two finite numbers (CPython's vector_norm)."""
     a, b = abs(x), abs(y)
@@ -174,7 +187,7 @@ def pyhypot(x: float, y: float) -> float:
 
 # -- temporal expansion (BoutGame._body, _chance, _resolve, _advance, _child)
 
-@njit(cache=True)
+@_jit
 def _start_body(row, b: int, kind, side: int, label: int, t: float, x: float, z: float,
                 yaw: float) -> None:
     """BoutGame._body into the row at offset ``b`` (damage, hits, defenses, usage kept)."""
@@ -191,7 +204,7 @@ def _start_body(row, b: int, kind, side: int, label: int, t: float, x: float, z:
     row[b + ALERT] = INF
 
 
-@njit(cache=True)
+@_jit
 def _chance(row, att: int, vic: int, reach: float, share: float, t: float, answer, latest,  # type: ignore[no-untyped-def]
             soft: float):
     ax, az, ayaw = _striking(row, att, share, t)
@@ -214,23 +227,23 @@ def _chance(row, att: int, vic: int, reach: float, share: float, t: float, answe
     return geom * (1.0 - stop), geom
 
 
-@njit(cache=True)
+@_jit
 def _weight(t: float, rules) -> float:  # type: ignore[no-untyped-def]
     """What an effect at ``t`` counts in this search (BoutGame._weight)."""
     hl = rules[R_HALF_LIFE]
     return 1.0 if hl <= 0.0 else 0.5 ** (max(t - rules[R_T0], 0.0) / hl)
 
 
-@njit(cache=True)
-def resolve(row, side: int, ti: float, landed_by, g) -> bool:  # type: ignore[no-untyped-def]
-    """A strike of ``side`` at ``ti`` against what the victim does then (BoutGame._resolve).
-    ``landed_by`` < 0: the planner's model (lands when likely enough); else a drawn number
-    in [0, 1) (the world: lands when below the chance). Returns whether it landed."""
-    kind, answer, latest, reaction, style, rules = g[0], g[5], g[6], g[7], g[8], g[10]
+@_jit
+def resolve(row, side: int, ti: float, landed_by, g, p: float, geom: float) -> bool:  # type: ignore[no-untyped-def]
+    """A strike of ``side`` at ``ti`` against what the victim does then (BoutGame._resolve),
+    of chance ``p`` and geometry ``geom`` as ``pending`` found them (computed once: the
+    chance is a good part of a node's cost). ``landed_by`` < 0: the planner's model (lands
+    when likely enough); else a drawn number in [0, 1) (the world: lands when below the
+    chance). Returns whether it landed."""
+    kind, reaction, style, rules = g[0], g[7], g[8], g[10]
     att, vic = BODY + BODY_WIDTH * side, BODY + BODY_WIDTH * (1 - side)
     alab, vlab = int(row[att + LABEL]), int(row[vic + LABEL])
-    p, geom = _chance(row, att, vic, kind[side, alab, K_REACH], kind[side, alab, K_SHARE], ti,
-                      answer, latest, rules[R_REACH_SOFT])
     dmg = kind[side, alab, K_DAMAGE]
     gain_att = style[side, S_WF] * p * dmg
     gain_def = style[1 - side, S_WF] * (geom - p) * dmg
@@ -255,47 +268,47 @@ def resolve(row, side: int, ti: float, landed_by, g) -> bool:  # type: ignore[no
     return landed
 
 
-@njit(cache=True)
+@_jit
 def pending(row, g):  # type: ignore[no-untyped-def]
-    """(attacker side, impact time, chance) of the strike due before the next decision
-    (BoutGame._pending); side -1: none."""
+    """(attacker side, impact time, chance, geometry) of the strike due before the next
+    decision (BoutGame._pending); side -1: none."""
     kind, answer, latest, rules = g[0], g[5], g[6], g[10]
     a, b = BODY, BODY + BODY_WIDTH
     t_dec = min(_due(row, a), _due(row, b))
     ti = min(row[a + IMPACT], row[b + IMPACT])
     if ti > t_dec or ti == INF:
-        return -1, 0.0, 0.0
+        return -1, 0.0, 0.0, 0.0
     side = _first(row[a + IMPACT], row[b + IMPACT], rules)
     att, vic = BODY + BODY_WIDTH * side, BODY + BODY_WIDTH * (1 - side)
-    p, _ = _chance(row, att, vic, kind[side, int(row[att + LABEL]), K_REACH],
-                   kind[side, int(row[att + LABEL]), K_SHARE], ti, answer, latest,
-                   rules[R_REACH_SOFT])
-    return side, ti, p
+    p, geom = _chance(row, att, vic, kind[side, int(row[att + LABEL]), K_REACH],
+                      kind[side, int(row[att + LABEL]), K_SHARE], ti, answer, latest,
+                      rules[R_REACH_SOFT])
+    return side, ti, p, geom
 
 
-@njit(cache=True)
+@_jit
 def _chancy(p: float, rules) -> bool:  # type: ignore[no-untyped-def]
     """Whether a strike of chance ``p`` is a chance node (landing_model "chance")."""
     return rules[R_CHANCE] != 0.0 and rules[R_CHANCE_LO] < p < rules[R_CHANCE_HI]
 
 
-@njit(cache=True)
+@_jit
 def advance(row, g) -> None:  # type: ignore[no-untyped-def]
     """Resolve every strike that lands before the next decision, in time order, up to the
     first that is a chance node (BoutGame._advance)."""
     rules = g[10]
     while True:
-        side, ti, p = pending(row, g)
+        side, ti, p, geom = pending(row, g)
         if side < 0:
             if rules[R_SETTLE] != 0.0 and time_of(row) >= rules[R_HORIZON_END] - 1e-9:
                 settle(row, g)
             return
         if _chancy(p, rules):
             return
-        resolve(row, side, ti, -1.0, g)
+        resolve(row, side, ti, -1.0, g, p, geom)
 
 
-@njit(cache=True)
+@_jit
 def settle(row, g) -> None:  # type: ignore[no-untyped-def]
     """The expected effect of the strikes in flight at the horizon, added to the score
     (BoutGame._settled)."""
@@ -315,44 +328,44 @@ def settle(row, g) -> None:  # type: ignore[no-untyped-def]
                 gain_att - gain_def) * _weight(ti, rules)
 
 
-@njit(cache=True)
+@_jit
 def chance_play(stack, ply: int, k: int, g) -> None:  # type: ignore[no-untyped-def]
     """Outcome ``k`` (0: lands, 1: misses) of stack[ply]'s pending strike into stack[ply + 1]
     (BoutGame.chances)."""
     src, dst = stack[ply], stack[ply + 1]
     for i in range(src.shape[0]):
         dst[i] = src[i]
-    side, ti, _ = pending(dst, g)
-    resolve(dst, side, ti, 0.0 if k == 0 else 1.0, g)
+    side, ti, p, geom = pending(dst, g)
+    resolve(dst, side, ti, 0.0 if k == 0 else 1.0, g, p, geom)
     advance(dst, g)
 
 
-@njit(cache=True)
+@_jit
 def _due(row, b: int) -> float:  # type: ignore[no-untyped-def]
     """game.due: the body's next decision (its end, or an answer before it)."""
     return row[b + ALERT] if row[b + ALERT] < row[b + END] else row[b + END]
 
 
-@njit(cache=True)
+@_jit
 def _first(ta: float, tb: float, rules) -> int:  # type: ignore[no-untyped-def]
     """The side whose time ``ta`` (A's) or ``tb`` comes first; at a tie, R_FIRST's."""
     return 0 if ta < tb or (ta == tb and rules[R_FIRST] == 0.0) else 1
 
 
-@njit(cache=True)
+@_jit
 def side_of(row, rules) -> int:  # type: ignore[no-untyped-def]
     """BoutGame.side: who decides at ``row``."""
     return _first(_due(row, BODY), _due(row, BODY + BODY_WIDTH), rules)
 
 
-@njit(cache=True)
+@_jit
 def time_of(row) -> float:
     return min(_due(row, BODY), _due(row, BODY + BODY_WIDTH))
 
 
 # -- a decision's moves (BoutGame._candidates, _screen, order)
 
-@njit(cache=True)
+@_jit
 def candidates(row, side: int, g, cand, meta, ply: int, n_labels: int) -> int:  # type: ignore[no-untyped-def]
     """Every action ``side`` may start when its current one ends, into cand[ply]; returns
     how many."""
@@ -426,7 +439,19 @@ def candidates(row, side: int, g, cand, meta, ply: int, n_labels: int) -> int:  
     return n
 
 
-@njit(cache=True)
+@_jit
+def _sort_ints(a, n: int) -> None:  # type: ignore[no-untyped-def]
+    """a[:n] in ascending order (an insertion sort: numpy's needs the allocator)."""
+    for i in range(1, n):
+        v = a[i]
+        j = i - 1
+        while j >= 0 and a[j] > v:
+            a[j + 1] = a[j]
+            j -= 1
+        a[j + 1] = v
+
+
+@_jit
 def screen(row, side: int, g, cand, meta, ply: int, n: int, width: int, keep, out) -> int:  # type: ignore[no-untyped-def]
     """The candidates that survive pruning and the beam, in label order, into ``out``;
     returns how many (BoutGame._screen)."""
@@ -493,7 +518,7 @@ def screen(row, side: int, g, cand, meta, ply: int, n: int, width: int, keep, ou
                 b -= 1
             out[b + 1] = v
         count = width
-        out[:count].sort()
+        _sort_ints(out, count)
     if reply:  # carrying on, listed last
         carry = cand.shape[1] - 1
         cand[ply, carry, C_GAIN], cand[ply, carry, C_RANK] = 0.0, 0.0
@@ -502,7 +527,7 @@ def screen(row, side: int, g, cand, meta, ply: int, n: int, width: int, keep, ou
     return count
 
 
-@njit(cache=True)
+@_jit
 def play(stack, ply: int, side: int, j: int, g, cand, meta, n_labels: int) -> None:
     """The child of stack[ply] by candidate ``j`` into stack[ply + 1] (BoutGame._child)."""
     kind, succ, rules = g[0], g[1], g[10]
@@ -536,7 +561,7 @@ def play(stack, ply: int, side: int, j: int, g, cand, meta, n_labels: int) -> No
         advance(dst, g)
 
 
-@njit(cache=True)
+@_jit
 def expand(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
     """The moves of stack[ply] (candidate indices in label order) into moves[ply]."""
     stack, cand, meta, moves, keep = w[0], w[1], w[2], w[3], w[5]
@@ -555,7 +580,7 @@ def expand(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
     return screen(row, side, g, cand, meta, ply, n, width, keep, moves[ply])
 
 
-@njit(cache=True)
+@_jit
 def order_moves(w, ply: int, count: int, first: int) -> None:
     """order[ply]: positions in moves[ply], best immediate effect first (stable), the
     table's best move (``first`` >= 0) ahead of all (Searcher._ordered with BoutGame.order)."""
@@ -580,7 +605,7 @@ def order_moves(w, ply: int, count: int, first: int) -> None:
 
 # -- the transposition table
 
-@njit(cache=True)
+@_jit
 def state_key(row, scratch) -> np.uint64:  # type: ignore[no-untyped-def]
     """A 64-bit hash of the whole row (-0.0 counted as 0.0, as tuples compare them)."""
     for i in range(row.shape[0]):
@@ -597,70 +622,71 @@ def state_key(row, scratch) -> np.uint64:  # type: ignore[no-untyped-def]
     return h
 
 
-@njit(cache=True)
+@_jit
 def _slot(t, key, gen: int) -> int:  # type: ignore[no-untyped-def]
     """The slot holding ``key`` in this generation, or -1."""
-    keys, gens = t[0], t[1]
-    mask = keys.shape[0] - 1
+    ints, keys = t[0], t[1]
+    mask = ints.shape[0] - 1
     i = np.int64(key & np.uint64(mask))
     for _ in range(PROBE):
-        if gens[i] == gen and keys[i] == key:
+        if ints[i, TB_GEN] == gen and keys[i, TB_KEY] == key:
             return i
         i = (i + 1) & mask
     return -1
 
 
-@njit(cache=True)
+@_jit
 def _store(t, key, gen: int, depth: int, value: float, flag: int, best: int,  # type: ignore[no-untyped-def]
            slot: int) -> None:
     """``best``: the best move's position in this decision's list; ``slot``: its candidate
     slot (the same action at this state in any decision: what the next decision is hinted)."""
-    keys, gens, depths, values, flags, bests, slots = t
-    mask = keys.shape[0] - 1
+    ints, keys, values = t
+    mask = ints.shape[0] - 1
     i = np.int64(key & np.uint64(mask))
     pick, pick_depth = -1, WHOLE + 1
     for _ in range(PROBE):
-        if gens[i] != gen or keys[i] == key:
+        if ints[i, TB_GEN] != gen or keys[i, TB_KEY] == key:
             pick = i
             break
-        if depths[i] < pick_depth:  # full window: the shallowest entry makes room
-            pick, pick_depth = i, depths[i]
+        if ints[i, TB_DEPTH] < pick_depth:  # full window: the shallowest entry makes room
+            pick, pick_depth = i, ints[i, TB_DEPTH]
         i = (i + 1) & mask
-    keys[pick], gens[pick], depths[pick] = key, gen, depth
-    values[pick], flags[pick], bests[pick], slots[pick] = value, flag, best, slot
+    keys[pick, TB_KEY], ints[pick, TB_GEN], ints[pick, TB_DEPTH] = key, gen, depth
+    values[pick, TB_VALUE], ints[pick, TB_FLAG] = value, flag
+    ints[pick, TB_BEST], ints[pick, TB_SLOT] = best, slot
 
 
-@njit(cache=True)
+@_jit
 def _hinted(w, tp, ctr, ply: int, key, count: int) -> int:  # type: ignore[no-untyped-def]
     """The position in moves[ply] of the move the previous decision found best at this state
     (its table ``tp``, Searcher's ``hints``), or -1."""
     if ctr[N_HINTS] == 0:
         return -1
     at = _slot(tp, key, ctr[N_GEN] - 1)
-    if at < 0 or tp[6][at] < 0:
+    if at < 0 or tp[0][at, TB_SLOT] < 0:
         return -1
-    j = tp[6][at]
+    j = tp[0][at, TB_SLOT]
     for a in range(count):
         if w[3][ply, a] == j:
             return a
     return -1
 
 
-@njit(cache=True)
+@_jit
 def _slot_of(w, ply: int, best: int) -> int:  # type: ignore[no-untyped-def]
     return w[3][ply, best] if best >= 0 else -1
 
 
 # -- the searches (planner.search's minimax and Searcher, node for node)
 
-@njit(cache=True)
+@_jit
 def _clock() -> float:
     with numba.objmode(now="float64"):
         now = time.perf_counter()
     return now
 
 
-@njit(cache=True)
+@_jit
 def _tick(ctr, ctl) -> bool:  # type: ignore[no-untyped-def]
     """Count a node; True when the budget is spent (the search then unwinds)."""
     ctr[N_NODES] += 1
@@ -672,7 +698,7 @@ def _tick(ctr, ctl) -> bool:  # type: ignore[no-untyped-def]
     return ctr[N_OUT] != 0
 
 
-@njit(cache=True)
+@_jit
 def _terminal(row, ctl) -> bool:  # type: ignore[no-untyped-def]
     return time_of(row) >= ctl[CTL_HORIZON_END] - 1e-9
 
@@ -684,12 +710,12 @@ CHANCE = 2  # fi[ply, I_SIDE] of a chance node (F_BEST: the expected value so fa
 I_DEPTH, I_K, I_COUNT, I_BEST_AT, I_CUTS0, I_SIDE = range(6)  # fi[ply, field] (int64)
 
 
-@njit(cache=True)
+@_jit
 def _chance_frame(g, fr, row, ply: int, depth: int) -> bool:  # type: ignore[no-untyped-def]
     """Set up a chance node's frame if stack[ply] is one (its two outcomes, same depth)."""
     if g[10][R_CHANCE] == 0.0:
         return False
-    side, _, p = pending(row, g)
+    side, _, p, _ = pending(row, g)
     if side < 0 or not _chancy(p, g[10]):
         return False
     ff, fi = fr[0], fr[1]
@@ -698,7 +724,7 @@ def _chance_frame(g, fr, row, ply: int, depth: int) -> bool:  # type: ignore[no-
     return True
 
 
-@njit(cache=True)
+@_jit
 def _mm_enter(w, g, ctl, ctr, fr, ply: int, depth: int):  # type: ignore[no-untyped-def]
     """The start of minimax's node: (True, value) at a leaf, else (False, 0) with a frame."""
     ff, fi = fr[0], fr[1]
@@ -718,7 +744,7 @@ def _mm_enter(w, g, ctl, ctr, fr, ply: int, depth: int):  # type: ignore[no-unty
     return False, 0.0
 
 
-@njit(cache=True)
+@_jit
 def minimax(w, g, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped-def]
     """Plain minimax from stack[0] to ``depth`` decisions (planner.search.minimax); the
     first best move's position in moves[0] goes to w[6][0]."""
@@ -756,7 +782,7 @@ def minimax(w, g, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped
         fi[ply, I_K] = k + 1
 
 
-@njit(cache=True)
+@_jit
 def _enter(w, g, t, tp, ctl, ctr, fr, ply: int, depth: int, alpha: float, beta: float):  # type: ignore[no-untyped-def]
     """The start of Searcher._ab (ply > 0) or _root (ply 0) on stack[ply]: (True, 0) when a
     frame was set up to search its moves, (False, value) when the node is a leaf, a table
@@ -780,14 +806,14 @@ def _enter(w, g, t, tp, ctl, ctr, fr, ply: int, depth: int, alpha: float, beta: 
         keys[ply] = key
         at = _slot(t, key, ctr[N_GEN])
         if at >= 0:
-            d_entry, v, flag = t[2][at], t[3][at], t[4][at]
+            d_entry, v, flag = t[0][at, TB_DEPTH], t[2][at, TB_VALUE], t[0][at, TB_FLAG]
             if ply > 0 and d_entry >= depth and (flag == EXACT or (flag == LOWER and v >= beta)
                                                  or (flag == UPPER and v <= alpha)):
                 ctr[N_TABLE_HITS] += 1
                 if d_entry < WHOLE:
                     ctr[N_CUTS] += 1
                 return False, v
-            first = t[5][at]
+            first = t[0][at, TB_BEST]
     side = side_of(row, g[10])
     count = expand(w, g, ctl, ply)
     if use_table and not 0 <= first < count:
@@ -800,7 +826,7 @@ def _enter(w, g, t, tp, ctl, ctr, fr, ply: int, depth: int, alpha: float, beta: 
     return True, 0.0
 
 
-@njit(cache=True)
+@_jit
 def root(w, g, t, tp, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-untyped-def]
     """Searcher._root and _ab from stack[0] to ``depth``: ties at the root go to the move
     listed first, whatever the order; the best move's position in moves[0] goes to w[6][0]
@@ -889,7 +915,7 @@ def root(w, g, t, tp, ctl, ctr, fr, depth: int) -> float:  # type: ignore[no-unt
             fi[ply, I_K] = count
 
 
-@njit(cache=True)
+@_jit
 def deepen(w, g, t, tp, ctl, ctr, fr, out, max_depth: int, deepening: bool) -> int:  # type: ignore[no-untyped-def]
     """Searcher.iterate and best: depths 1, 2, ... (or ``max_depth`` at once) until the
     budget runs out or a search reaches the horizon on every line. ``out`` gets, for the
@@ -910,7 +936,7 @@ def deepen(w, g, t, tp, ctl, ctr, fr, out, max_depth: int, deepening: bool) -> i
     return done
 
 
-@njit(cache=True)
+@_jit
 def first_move(w, g, ctl) -> int:  # type: ignore[no-untyped-def]
     """The moves of stack[0]; returns how many (the fallback when no search completed)."""
     return expand(w, g, ctl, 0)
@@ -918,7 +944,7 @@ def first_move(w, g, ctl) -> int:  # type: ignore[no-untyped-def]
 
 # -- opponent_model nested: the opponent's decisions cut to what its own search chooses
 
-@njit(cache=True)
+@_jit
 def reply(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
     """The candidate (index into cand[ply]) that the fighter deciding at stack[ply] would
     choose with its own search: its horizon and beam, the rules' node budget, no hints; as
@@ -957,7 +983,7 @@ def reply(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
     return iw[3][0, at]
 
 
-@njit(cache=True)
+@_jit
 def expand_nested(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
     """``expand``, but at the decisions of an opponent who looks less far ahead than the
     decider, the one move its own search chooses there: a fighter can play out the whole of
