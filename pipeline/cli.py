@@ -553,7 +553,7 @@ def experiments(
     scheduler: SchedulerOpt = None,
     params: ParamsOpt = Path("params.yaml"),
 ) -> None:
-    """The paper's experiments: seeded bouts per matchup, the four claims checked."""
+    """The paper's experiments: seeded bouts per matchup, the six claims checked."""
     from planner.bouts import (
         experiment_jobs,
         experiments_frame,
