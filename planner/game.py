@@ -96,10 +96,14 @@ def due(body: Body) -> float:
     return body.alert if body.alert < body.end else body.end
 
 
+def earlier(ta: float, tb: float, first: int = 0) -> int:
+    """The side whose time comes first, ``ta`` (A's) or ``tb``; at a tie, ``first``."""
+    return 0 if ta < tb or (ta == tb and first == 0) else 1
+
+
 def decider(state: State, first: int = 0) -> int:
     """The side that decides at ``state``: the one due first; at a tie, ``first``."""
-    da, db = due(state.a), due(state.b)
-    return 0 if da < db or (da == db and first == 0) else 1
+    return earlier(due(state.a), due(state.b), first)
 
 
 def answering(body: Body) -> bool:
@@ -658,7 +662,7 @@ class BoutGame:
         ti = min(a.impact, b.impact)
         if ti > t_dec or ti == INF:
             return None
-        side = 0 if a.impact < b.impact or (a.impact == b.impact and self.first == 0) else 1
+        side = earlier(a.impact, b.impact, self.first)
         attacker = state[side]
         p, _ = self._chance(attacker, state[1 - side], self.kinds[side][attacker.label], ti)
         return side, ti, p

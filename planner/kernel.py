@@ -348,7 +348,8 @@ def _due(row, b: int) -> float:  # type: ignore[no-untyped-def]
 
 @_jit
 def _first(ta: float, tb: float, rules) -> int:  # type: ignore[no-untyped-def]
-    """The side whose time ``ta`` (A's) or ``tb`` comes first; at a tie, R_FIRST's."""
+    """game.earlier: the side whose time ``ta`` (A's) or ``tb`` comes first; at a tie,
+    R_FIRST's."""
     return 0 if ta < tb or (ta == tb and rules[R_FIRST] == 0.0) else 1
 
 

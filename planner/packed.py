@@ -42,7 +42,7 @@ class PackedGame:
     reaction: np.ndarray  # (2, n) int64: the reaction a strike of this label forces
     style: np.ndarray  # (2, 6) float64
     beam: np.ndarray  # (2, b) int64, padded with the last width
-    rules: np.ndarray  # (21,) float64; the horizon's end, t0 and the half-life set per search
+    rules: np.ndarray  # (22,) float64; the horizon's end, t0 and the half-life set per search
 
     @property
     def arrays(self) -> tuple[np.ndarray, ...]:
