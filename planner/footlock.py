@@ -29,6 +29,10 @@ from pipeline.contacts import drop_short, runs
 from pipeline.geometry import wrap_180, wrap_pi
 from pipeline.ik import swings
 
+# A lowering or a lift under this share of the leg or of the lift (a micrometre or so) is none:
+# what is left there is rounding, whose last bits differ between CPUs' vector kernels.
+_NEGLIGIBLE = 1e-6
+
 
 @dataclass(frozen=True)
 class Leg:
@@ -175,6 +179,8 @@ def swing_lift(toe: np.ndarray, heading: np.ndarray, contact: np.ndarray, min_fr
         base = toe[b - 1, 1] + s * (toe[a, 1] - toe[b - 1, 1])
         want = base + min(lift, 0.5 * travel) * np.sin(np.pi * s)
         up[b:a] = np.maximum(want - toe[b:a, 1], 0.0)
+    # A foot that does not travel is "raised" by rounding alone, which would make it held.
+    up[up <= _NEGLIGIBLE * lift] = 0.0
     return up
 
 
@@ -194,11 +200,20 @@ def pelvis_drop(hips: np.ndarray, targets: np.ndarray, legs_m: np.ndarray, weigh
         flat = np.hypot(h[:, 0] - t[:, 0], h[:, 2] - t[:, 2])
         rise = h[:, 1] - t[:, 1]
         over = np.sqrt(np.maximum(r**2 - flat**2, 0.0))
-        need = np.maximum(need, np.where(w > 0, np.maximum(rise - over, 0.0), 0.0))
+        short = rise - over
+        # A foot held where the clip's own ankle is lies exactly at its reach: what is left
+        # is rounding (the sign of sqrt's last bit, which differs between numpy's AVX-512 and
+        # AVX2 kernels) and must not decide that a frame needs lowering, and so its IK.
+        short[short <= _NEGLIGIBLE * length] = 0.0
+        need = np.maximum(need, np.where(w > 0, short, 0.0))
     if smooth_frames > 0 and need.any():
         size = 2 * smooth_frames + 1
-        need = uniform_filter1d(maximum_filter1d(need, size, mode="nearest"), size,
-                                mode="nearest")
+        wide = maximum_filter1d(need, size, mode="nearest")
+        smooth = uniform_filter1d(wide, size, mode="nearest")
+        # The average is a running sum, which leaves rounding (either sign) where its window
+        # has passed: exactly 0 where the window saw no need, else whether a frame is
+        # lowered, and so solved by IK, hangs on the CPU's last bits.
+        need = np.where(maximum_filter1d(wide, size, mode="nearest") > 0, smooth, 0.0)
     return need
 
 

@@ -12,7 +12,7 @@ from conftest import build_small_data
 from pipeline.contacts import detect_contacts, runs, skate
 from pipeline.ik import swings, two_bone
 from pipeline.synth.rig import INDEX, Performer, motion_from_channels
-from planner.footlock import Leg, lock_feet, lock_weights, pace_steps
+from planner.footlock import Leg, lock_feet, lock_weights, pace_steps, pelvis_drop
 
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
@@ -140,6 +140,47 @@ def test_the_pelvis_lowers_only_as_much_as_a_held_foot_needs():
     assert reach.max() <= FEET["max_extension"] * leg + 1e-3  # ... enough to keep the knee soft
     held = after[10:100, INDEX["LeftToe"]][:, [0, 2]]
     assert np.abs(held - held[0]).max() < 1e-3
+
+
+def test_a_foot_held_at_the_clips_own_reach_lowers_nothing():
+    """Where the clip's leg is straighter than ``max_extension`` and the foot is held where
+    the clip has it, the hip is exactly at reach: rounding's sign must not lower the body
+    (it did on some frames, and the IK that followed gave other bytes on another CPU)."""
+    rng = np.random.default_rng(5)
+    n = 2000
+    hips = rng.normal([0.0, 93.0, 0.0], 5.0, (n, 3))
+    down = np.column_stack([rng.normal(0, 10, n), -rng.uniform(80, 90, n), rng.normal(0, 10, n)])
+    ankles = hips + down
+    natural = np.linalg.norm(down, axis=1)
+    legs = natural / 0.995  # nearly straight: the clip reaches further than 0.97 of the leg
+    drop = pelvis_drop(hips[None], ankles[None], legs[None], np.ones((1, n)), 0.97, 6,
+                       natural[None])
+    assert np.array_equal(drop, np.zeros(n))
+    farther = ankles - [0.0, 0.5, 0.0]  # half a centimetre lower than the clip reaches
+    drop = pelvis_drop(hips[None], farther[None], legs[None], np.ones((1, n)), 0.97, 0,
+                       natural[None])
+    assert np.all(drop > 0.4) and np.all(drop < 0.6)
+
+
+def test_the_lowering_is_exactly_nothing_once_its_smoothing_window_has_passed():
+    """The smoothing is a running sum: after some lowered stretches it left rounding of
+    either sign on every frame that followed, and a positive one sent those frames through
+    the IK (which frames did hung on the CPU's vector kernels, so the BVH's bytes did too)."""
+    rng = np.random.default_rng(1)
+    smooth, starts = 6, np.arange(100, 12_000, 120)
+    n = int(starts[-1]) + 200
+    hips = np.tile([0.0, 100.0, 0.0], (n, 1))
+    short = np.zeros(n)  # how far each held foot is beyond the leg's reach, cm
+    for a in starts:  # a hundred stretches of 5-40 frames, 0.1-10 cm out of reach
+        length = int(rng.integers(5, 40))
+        short[a:a + length] = rng.uniform(0.1, 10.0, length)
+    reach = 80.0
+    targets = hips - np.column_stack([np.zeros(n), reach + short, np.zeros(n)])
+    legs = np.full(n, reach / 0.97)
+    drop = pelvis_drop(hips[None], targets[None], legs[None], np.ones((1, n)), 0.97, smooth)
+    near = np.convolve(short > 0, np.ones(4 * smooth + 1), mode="same") > 0
+    assert np.all(drop[short > 0] >= short[short > 0] - 1e-9)  # never short of the need
+    assert np.array_equal(drop[~near], np.zeros((~near).sum()))
 
 
 def test_swings_reach_the_target_on_any_rig_and_two_bone_is_unchanged():

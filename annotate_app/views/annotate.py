@@ -361,17 +361,23 @@ with right:
 # A rerun's start is caught by an observer, not by polling: a poll can miss a short rerun,
 # and the 2-s wait for one it missed let a loaded server's slow-starting rerun swallow the
 # next press. The wait is now a safety net only (a click that starts no rerun). A key is
-# also held 300 ms after the run before it ends: a second j clicked the moment the first
-# one's run ended still came out as one step on a fresh clone (CI, this round).
+# also held until the page has not changed for 300 ms after the run: a second j clicked the
+# moment the first one's run ended came out as one step (its click carried the Segment box's
+# old value), and 300 ms after the run's end alone still did once in four fresh-clone runs,
+# where a busy browser was still drawing the run's result.
 KEYS_JS = """
 (() => {
   const names = {j: "Next (j)", k: "Previous (k)", a: "Verify (a)", u: "Undo (u)"};
   const queue = [];
-  // After a click: wait for its rerun to start and to end, then for the page to settle (a
-  // click sent the moment a run ends can carry the widgets' values from before it, and
-  // Streamlit merges two clicks of one button sent while one run is pending).
-  let sentAt = 0, sawRun = true, idleSince = Date.now();
-  const SETTLE_MS = 300, GIVE_UP_MS = 15000;
+  // After a click: wait for its rerun to start and to end, then for the page to settle, no
+  // change to it for SETTLE_MS (a click sent while the run's result is still being drawn can
+  // carry the widgets' values from before it, and Streamlit merges two clicks of one button
+  // sent while one run is pending).
+  let sentAt = 0, sawRun = true, idleSince = Date.now(), changedAt = Date.now();
+  // A page that never stops changing (a playing viewer) gets its key after CHANGING_MS.
+  const SETTLE_MS = 300, CHANGING_MS = 3000, GIVE_UP_MS = 15000;
+  new MutationObserver(() => { changedAt = Date.now(); }).observe(document.body, {
+    subtree: true, childList: true, attributes: true, characterData: true});
   const app = () => document.querySelector('[data-testid="stApp"]');
   const running = () => {
     const a = app();
@@ -397,6 +403,7 @@ KEYS_JS = """
     if (!idleSince) idleSince = now;
     if (!queue.length || (!sawRun && now - sentAt < GIVE_UP_MS)) return;
     if (now - idleSince < SETTLE_MS) return;
+    if (now - changedAt < SETTLE_MS && now - idleSince < CHANGING_MS) return;
     const button = [...document.querySelectorAll("button")].find(
       (b) => b.innerText.trim() === queue[0]);
     if (button && !button.disabled) {
