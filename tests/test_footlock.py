@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -368,3 +369,38 @@ def test_a_held_toe_never_sinks_below_where_it_was_planted():
     assert before[50:60, toe, 1].max() < planted - 0.015  # the clip's toe goes through ...
     assert after[20:100, toe, 1].min() >= planted - 1e-6  # ... the held one does not
     assert np.allclose(after[20:50, toe, 1], before[20:50, toe, 1])  # elsewhere: its own
+
+
+_BVH_BYTES = """
+import hashlib, sys, yaml
+import os
+from pathlib import Path
+from planner.bouts import BoutSpec, play, write_bout
+params, data, out = yaml.safe_load(open(sys.argv[1])), Path(sys.argv[2]), Path(sys.argv[3])
+pairs = [("outboxer", "infighter"), ("long", "short"), ("infighter", "infighter")]
+for k, (a, b) in enumerate(pairs):
+    bout = play(BoutSpec(f"b{k}", a, b, 30.0, 2 + k), data / "curated", params["planner"])
+    write_bout(bout, out / f"b{k}", data / "raw", data / "curated", 0.1)
+    for f in ("A.bvh", "B.bvh"):
+        print(k, f, hashlib.md5((out / f"b{k}" / f).read_bytes()).hexdigest())
+"""
+
+
+def test_a_bouts_bvh_is_the_same_bytes_with_numpys_vector_kernels_off(data, tmp_path):
+    """The feet's IK ran on frames picked by rounding's sign, which numpy's AVX-512, AVX2 and
+    baseline kernels leave differently: the default tables' outboxer bout's B.bvh differed.
+    (These small tables happen not to hit that case; the pelvis tests above pin it.)"""
+    import subprocess
+    import sys
+
+    from numpy._core import _multiarray_umath as umath
+
+    extra = [f for f in umath.__cpu_dispatch__ if umath.__cpu_features__.get(f)]
+    if not extra:
+        pytest.skip("this CPU has no vector units beyond numpy's baseline to switch off")
+    runs = [subprocess.run([sys.executable, "-c", _BVH_BYTES, str(ROOT / "params.yaml"),
+                            str(data), str(tmp_path / name)], capture_output=True, text=True,
+                           check=True, env={**os.environ, **env}, cwd=ROOT).stdout
+            for name, env in (("simd", {}), ("baseline", {"NPY_DISABLE_CPU_FEATURES":
+                                                          " ".join(extra)}))]
+    assert runs[0].count("\n") == 6 and runs[0] == runs[1]
