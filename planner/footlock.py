@@ -202,8 +202,8 @@ def pelvis_drop(hips: np.ndarray, targets: np.ndarray, legs_m: np.ndarray, weigh
         over = np.sqrt(np.maximum(r**2 - flat**2, 0.0))
         short = rise - over
         # A foot held where the clip's own ankle is lies exactly at its reach: what is left
-        # is rounding (the sign of sqrt's last bit, which differs between numpy's AVX-512 and
-        # AVX2 kernels) and must not decide that a frame needs lowering, and so its IK.
+        # is rounding (of positions whose last bits differ between numpy's AVX-512 and AVX2
+        # kernels) and must not decide that a frame needs lowering, and so its IK.
         short[short <= _NEGLIGIBLE * length] = 0.0
         need = np.maximum(need, np.where(w > 0, short, 0.0))
     if smooth_frames > 0 and need.any():

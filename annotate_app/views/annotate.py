@@ -374,7 +374,7 @@ KEYS_JS = """
   // carry the widgets' values from before it, and Streamlit merges two clicks of one button
   // sent while one run is pending).
   let sentAt = 0, sawRun = true, idleSince = Date.now(), changedAt = Date.now();
-  // A page that never stops changing (a playing viewer) gets its key after CHANGING_MS.
+  // A page that never stops changing (an animating figure) gets its key after CHANGING_MS.
   const SETTLE_MS = 300, CHANGING_MS = 3000, GIVE_UP_MS = 15000;
   new MutationObserver(() => { changedAt = Date.now(); }).observe(document.body, {
     subtree: true, childList: true, attributes: true, characterData: true});
