@@ -14,6 +14,14 @@ REFERENCE = SHARED / "reference"
 REAL_FILES = ["Boxing_Toes", "dataset-1_punch_normal_001", "dataset-1_kick_normal_001"]
 
 
+def numpy_vector_features() -> list[str]:
+    """The features numpy dispatches on beyond its baseline that this CPU has: switched off
+    (``NPY_DISABLE_CPU_FEATURES``), numpy runs its baseline kernels, another CPU's last bits."""
+    from numpy._core import _multiarray_umath as umath  # numpy's own record (private)
+
+    return [f for f in umath.__cpu_dispatch__ if umath.__cpu_features__.get(f)]
+
+
 @pytest.fixture(autouse=True)
 def app_served_locally():
     """AppTest runs no server: tell the app it is served on 127.0.0.1 (its single-user mode),

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from conftest import build_small_data
+from conftest import build_small_data, numpy_vector_features
 
 from pipeline.contacts import detect_contacts, runs, skate
 from pipeline.ik import swings, two_bone
@@ -393,9 +393,7 @@ def test_a_bouts_bvh_is_the_same_bytes_with_numpys_vector_kernels_off(data, tmp_
     import subprocess
     import sys
 
-    from numpy._core import _multiarray_umath as umath
-
-    extra = [f for f in umath.__cpu_dispatch__ if umath.__cpu_features__.get(f)]
+    extra = numpy_vector_features()
     if not extra:
         pytest.skip("this CPU has no vector units beyond numpy's baseline to switch off")
     runs = [subprocess.run([sys.executable, "-c", _BVH_BYTES, str(ROOT / "params.yaml"),

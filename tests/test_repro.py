@@ -14,6 +14,7 @@ from pathlib import Path
 import pyarrow as pa
 import pytest
 import yaml
+from conftest import numpy_vector_features
 from rich.console import Console
 
 from pipeline.progress import StageProgress
@@ -66,9 +67,7 @@ def _synth_hashes(dest: Path, env: dict[str, str], sort_keys: bool) -> dict[str,
 @pytest.mark.parametrize("sort_keys", [False, True], ids=["default", "reordered"])
 def test_synthetic_takes_do_not_depend_on_the_cpus_vector_units(tmp_path, sort_keys):
     """The default takes, and those of params with their keys reordered (other draws)."""
-    from numpy._core import _multiarray_umath as umath
-
-    extra = [f for f in umath.__cpu_dispatch__ if umath.__cpu_features__.get(f)]
+    extra = numpy_vector_features()
     if not extra:
         pytest.skip("this CPU has no vector units beyond numpy's baseline to switch off")
     (tmp_path / "simd").mkdir()
