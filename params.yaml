@@ -233,7 +233,7 @@ planner:
   # ahead than its opponent plays out the opponent's own search, horizon and beam, at each
   # of the opponent's decisions; the other fighter models as own). The decider's horizon
   # ends every line. nested costs the experiments six times the time and lifted the horizon
-  # curve to the paper's on one table of three (README "Foresight, measured"), so own stays.
+  # curve to the paper's on one table of three (docs/foresight.md), so own stays.
   opponent_model: own
   # How the planner models a strike's outcome: threshold (it lands, and cuts, when its chance
   # is >= land_threshold) or chance (inside chance_band the search takes the expected value
@@ -247,11 +247,11 @@ planner:
   # What happens t seconds after a decision counts 0.5 ** (t / half-life) in its search (0:
   # all in full). The world draws outcomes and the opponent searches its own way, so a long
   # line's far end is its least sure part; counted in full, it drowned what a longer horizon
-  # sees (README "Foresight, measured": the horizon curve with and without). The half-life is
+  # sees (docs/foresight.md: the horizon curve with and without). The half-life is
   # the decider's: its style's half_life_s if it has one, else half_life_share of its horizon
   # (> 0), else half_life_s. One half-life for every horizon (share 0) counted a 3-s line's
   # last second at 1/64-1/16, so the horizon curve flattened past 1.5 s; half the horizon
-  # keeps the 1-s style's 0.5 s (README "Foresight, measured": this round).
+  # keeps the 1-s style's 0.5 s (docs/foresight.md: 2026-12-20).
   half_life_s: 0.5
   half_life_share: 0.5
   # Who decides first when both fighters are due at one instant (the bell, two actions ending
@@ -261,13 +261,13 @@ planner:
   # The ring (m): a fighter's pelvis ending an action further than this from the ring's
   # centre (the midpoint of the start) costs F_loc as overlapping the other does (2.8: the
   # ropes of a 6.1-m, 20-ft ring). 0: no ring, as in the seed paper. With 2.8 the outboxer
-  # is cut off at the ropes (0.82 m from the infighter, not 1.0; README "Foresight,
-  # measured"), so the experiments keep 0.
+  # is cut off at the ropes (0.82 m from the infighter, not 1.0;
+  # docs/foresight.md), so the experiments keep 0.
   ring_m: 0
   # The categories whose action a fighter may cut short to answer a strike: idle, transition,
   # defense. The issue's rule is guard or transition; with answers from a guard only, the
-  # horizon curve reached 95-100% at 3 s on two tables and 55-82.5% on a third (README
-  # "Foresight, measured"), so the default stays.
+  # horizon curve reached 95-100% at 3 s on two tables and 55-82.5% on a third
+  # (docs/foresight.md), so the default stays.
   answer_from: [idle, transition]
   reach_m: {l_hand: 0.66, r_hand: 0.66, l_foot: 0.82, r_foot: 0.82}   # pelvis to pelvis
   reach_soft_m: 0.12       # the chance of landing falls to 0 this far beyond reach
@@ -296,7 +296,7 @@ planner:
   # A style: horizon (s), preferred range (m, pelvis to pelvis), the objective's weights, and
   # beam: the moves kept at each decision ahead after pruning (best immediate effect first;
   # the last width holds after). No line ends in a width-1 (greedy) rollout: every tail is 2
-  # or more. The long style looks further and wider: README "Foresight, measured" says what
+  # or more. The long style looks further and wider: docs/foresight.md says what
   # each of the two does.
   styles:
     short: {horizon_s: 1.0, range_m: 0.8, wl: 1.0, wf: 1.0, wc: 1.0, beam: [6, 4, 2, 2]}
@@ -335,7 +335,7 @@ experiments:
   # horizon_against_s, both with horizon_style's beam: the two differ in the horizon alone
   # (the 1-s point is a mirror matchup). The long style's beam: with the short style's
   # [6, 4, 2, 2] the tail is width 2 from the third decision on and the curve is flatter
-  # (README "Foresight, measured").
+  # (docs/foresight.md).
   horizons: [0.5, 1.0, 1.5, 2.0, 2.5, 3.0]
   horizon_style: long
   horizon_against: long

@@ -1,6 +1,6 @@
 """Foresight probes: one planner setting changed at a time, seeded bouts, sides alternating.
 
-The figures of README "Foresight, measured" (issue #17): a matchup of two styles (a style may
+The figures of docs/foresight.md (issue #17): a matchup of two styles (a style may
 be another with its horizon changed, ``--horizon``) played ``--bouts`` times with the
 experiments' seeds, sides and performers, optionally with planner keys overridden (``--set
 horizon_strikes=ignore``, ``--set landing_model=chance``, ``--set budget.nodes=400000``), and
