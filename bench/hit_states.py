@@ -4,7 +4,8 @@ For each side (the ``H``-s fighter, the 1-s one) and each performer's bouts: the
 share and hits, the chance of every strike the world resolved (0, below 0.5, 0.5-0.75, from
 0.75) with how many of each landed, and the category of what the victim was doing when hit.
 ``--swap attack,reaction`` gives performer A the kinds of those categories (or labels) from
-performer B's clips, to find which of A's actions hold the curve down (docs/foresight.md). Uses the experiments' own bouts (seeds, sides, performers).
+performer B's clips, to find which of A's actions hold the curve down (docs/foresight.md).
+Uses the experiments' own bouts (seeds, sides, performers).
 
     python -m bench.hit_states --tables data/curated --horizon 3 [--swap attack,reaction]
 """
