@@ -70,8 +70,13 @@ def _answerable(table: Any, answer_from: tuple[str, ...]) -> dict[str, int]:
     return out
 
 
-def _value(text: str) -> Any:
-    return yaml.safe_load(text)
+def set_values(items: list[str]) -> dict[str, Any]:
+    """``--set KEY=VALUE`` options as {key: value}, each value read as YAML."""
+    out = {}
+    for item in items:
+        key, _, value = item.partition("=")
+        out[key] = yaml.safe_load(value)
+    return out
 
 
 def probe(curated: Path, params: dict[str, Any], first: str, second: str, bouts: int,
@@ -123,12 +128,8 @@ def main() -> None:
                         help="a planner key (dotted, e.g. budget.nodes) and its value")
     args = parser.parse_args()
     params = yaml.safe_load(args.params.read_text())
-    overrides = {}
-    for item in args.set:
-        key, _, value = item.partition("=")
-        overrides[key] = _value(value)
     print(json.dumps(probe(args.tables, params, args.first, args.second, args.bouts,
-                           args.horizon, overrides, args.jobs, args.world)))
+                           args.horizon, set_values(args.set), args.jobs, args.world)))
 
 
 if __name__ == "__main__":

@@ -67,3 +67,29 @@ def test_hit_states_counts_what_the_bouts_did_and_swaps_only_performer_a(tmp_pat
         want = lib.kinds["B"].get(label, kind) if kind.category == "attack" else kind
         assert mixed.kinds["A"][label] == want
     assert mixed.kinds["B"] == lib.kinds["B"] and mixed.kinds["A"] != lib.kinds["A"]
+
+
+def test_step_in_counts_the_experiments_own_bouts_and_rejects_unknown_style_keys(
+        tmp_path_factory):
+    from bench.step_in import step_in
+    from planner.bouts import _one, experiment_jobs
+
+    params = yaml.safe_load((Path(__file__).resolve().parents[1] / "params.yaml").read_text())
+    params["experiments"].update(bouts=4, seconds=8, horizons=[],
+                                 matchups={"outboxer_vs_infighter": ["outboxer", "infighter"]})
+    curated = build_small_data(tmp_path_factory.mktemp("step_in"), takes=2, seconds=40,
+                               through="graph") / "curated"
+    got = step_in(curated, params, bouts=4, jobs=1)
+    # the experiments' own figures for the same group (planner.bouts._one, per style slot)
+    jobs, _, _ = experiment_jobs(curated, params)
+    own = [_one(job) for job in jobs]
+    assert got["outboxer_hits"] == sum(r["hits"][0] for r in own)
+    assert got["hits_per_bout"][1] == pytest.approx(sum(r["hits"][1] for r in own) / 4)
+    after = sum(r["hits_after_step"][0] for r in own)
+    assert got["after_step_forward"] == round(after / max(got["outboxer_hits"], 1), 3)
+    if got["outboxer_hits"]:
+        assert sum(got["infighter_doing"].values()) == pytest.approx(1.0, abs=0.01)
+    assert got["per_bout"]["infighter"]["attack"] == pytest.approx(
+        sum(r["attacks"][1] for r in own) / 4)
+    with pytest.raises(SystemExit, match="outboxer.reach"):
+        step_in(curated, params, bouts=1, overrides={"outboxer.reach": 1.0}, jobs=1)
