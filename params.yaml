@@ -239,7 +239,8 @@ planner:
   # is >= land_threshold) or chance (inside chance_band the search takes the expected value
   # over landing and missing; outside it, the threshold). Measured on nine tables, chance
   # lifts the horizon curve (claim 6 on seven against five) and loses claim 2's defending
-  # half (three against six), as many claims, at twice the planning time (docs/foresight.md).
+  # half (three against six), as many claims, at twice the planning time; on a tenth, drawn
+  # after, it held one claim fewer (docs/foresight.md).
   landing_model: threshold
   chance_band: [0.1, 0.9]
   # A strike launched but not landed when a line of the search reaches the horizon:
