@@ -79,6 +79,19 @@ def set_values(items: list[str]) -> dict[str, Any]:
     return out
 
 
+def override(cfg: dict[str, Any], key: str, value: Any, shown: str | None = None) -> None:
+    """Set the planner key ``key`` (dotted, e.g. budget.nodes) of ``cfg`` to ``value``; a
+    key the planner section does not have is an error (a typo would change nothing and look
+    like a result). ``shown``: the option as the user wrote it, for the message."""
+    node: Any = cfg
+    *path, last = key.split(".")
+    for part in path:
+        node = node.get(part) if isinstance(node, dict) else None
+    if not isinstance(node, dict) or last not in node:
+        raise SystemExit(f"--set {shown or key}: params.yaml's planner has no key {key!r}")
+    node[last] = value
+
+
 def probe(curated: Path, params: dict[str, Any], first: str, second: str, bouts: int,
           horizon: float | None = None, overrides: dict[str, Any] | None = None,
           jobs: int = 2, world: str = "drawn") -> dict[str, Any]:
@@ -87,13 +100,7 @@ def probe(curated: Path, params: dict[str, Any], first: str, second: str, bouts:
     ``world`` threshold as the module says."""
     cfg = copy.deepcopy(params["planner"])
     for key, value in (overrides or {}).items():
-        node = cfg
-        *path, last = key.split(".")
-        for part in path:
-            node = node.get(part) if isinstance(node, dict) else None
-        if not isinstance(node, dict) or last not in node:  # a typo would change nothing
-            raise SystemExit(f"--set {key}: params.yaml's planner has no key {key!r}")
-        node[last] = value
+        override(cfg, key, value)
     name = first
     if horizon is not None:
         name = f"{first}_{horizon:g}s"

@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from bench.foresight import set_values
+from bench.foresight import override, set_values
 from pipeline.executor import map_jobs
 from planner.bouts import BoutSpec, _hits_after_step, group_bout, play
 
@@ -60,22 +60,12 @@ def _counts(rows: pd.DataFrame) -> dict[str, int]:
             "step_forward": int((rows["label"] == "step_forward").sum())}
 
 
-def _override(cfg: dict[str, Any], key: str, value: Any) -> None:
-    """``cfg["styles"][style][field] = value`` for ``key`` "style.field"; a typo is an error
-    (it would change nothing and look like a result)."""
-    name, _, field = key.partition(".")
-    styles = cfg["styles"]
-    if name not in styles or field not in styles[name]:
-        raise SystemExit(f"--set {key}: params.yaml's planner.styles has no {key!r}")
-    styles[name][field] = value
-
-
 def step_in(curated: Path, params: dict[str, Any], bouts: int,
             overrides: dict[str, Any] | None = None, jobs: int = 2) -> dict[str, Any]:
     """The outboxer-versus-infighter figures over ``bouts`` of the experiments' bouts."""
     cfg = copy.deepcopy(params["planner"])
-    for key, value in (overrides or {}).items():
-        _override(cfg, key, value)
+    for key, value in (overrides or {}).items():  # style keys: styles.<style>.<key>
+        override(cfg, f"styles.{key}", value, shown=key)
     ex = params["experiments"]
     jobs_list: list[Job] = []
     for k in range(bouts):

@@ -373,7 +373,6 @@ def test_a_held_toe_never_sinks_below_where_it_was_planted():
 
 _BVH_BYTES = """
 import hashlib, sys, yaml
-import os
 from pathlib import Path
 from planner.bouts import BoutSpec, play, write_bout
 params, data, out = yaml.safe_load(open(sys.argv[1])), Path(sys.argv[2]), Path(sys.argv[3])
