@@ -232,9 +232,10 @@ planner:
   # (the opponent's beam at the opponent's decisions) or nested (a fighter who looks further
   # ahead than its opponent plays out the opponent's own search, horizon and beam, at each
   # of the opponent's decisions; the other fighter models as own). The decider's horizon
-  # ends every line. nested costs the experiments six times the time and lifted the horizon
-  # curve to the paper's on one table of three (docs/foresight.md), so own stays.
-  opponent_model: own
+  # ends every line. Against a 1-s fighter, own made a 3-s one cautious (it met a 3-s
+  # opponent in its tree): 72.5-90% at 3 s on ten tables; nested, 100% on every one of
+  # them, at twice the experiments' time (docs/foresight.md: 2026-12-21, fourth round).
+  opponent_model: nested
   # How the planner models a strike's outcome: threshold (it lands, and cuts, when its chance
   # is >= land_threshold) or chance (inside chance_band the search takes the expected value
   # over landing and missing; outside it, the threshold). Measured on nine tables, chance

@@ -23,6 +23,7 @@ from planner.styles import Rules, Style
 
 _MAX_DEPTH = kernel.MAX_DEPTH  # decisions, as the reference
 _PLIES = 2 * _MAX_DEPTH + 2  # decisions and the chance nodes between them
+_MEMO = 1 << 18  # nested replies remembered per bout (4 MB; a 30-s bout asks for fewer)
 
 
 @dataclass(frozen=True)
@@ -71,13 +72,26 @@ class CompiledPlanner:
         self._n = n
         self._deepen, self._minimax = kernel.deepen, kernel.minimax
         if rules.opponent_model == "nested":
-            # The replies' own search: its buffers, one table (no hints), its budget.
+            # The replies' own search: its buffers, one table (no hints), its budget, and
+            # the bout's replies so far (kernel.reply's memo: keys, candidate slots, and
+            # how many replies were asked for and how many of them it had).
             ctl = np.array([0.0, 0.0, math.inf, 0.0, _node_limit(rules.budget_nodes),
                             float(deepens(rules))])
+            memo = (np.zeros(_MEMO, dtype=np.uint64), np.full(_MEMO, -1, dtype=np.int64),
+                    np.zeros(2, dtype=np.int64))
             self._w = (*self._w, (_work(width, m), _table(size), ctl,
                                   np.zeros(kernel.N_COUNTERS, dtype=np.int64), _frames(),
-                                  np.zeros(7)))
+                                  np.zeros(7), memo))
             self._deepen, self._minimax = kernel.deepen_nested, kernel.minimax_nested
+
+    @property
+    def replies(self) -> tuple[int, int]:
+        """``opponent_model`` nested: the replies its searches asked for so far, and how many
+        of those the memo already had ((0, 0) under another model)."""
+        if len(self._w) < 9:
+            return 0, 0
+        tally = self._w[8][6][2]
+        return int(tally[0]), int(tally[1])
 
     def run(self, state: State, *, search: str | None = None, deepening: bool | None = None,
             use_table: bool = True, nodes: int | None = None,

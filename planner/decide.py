@@ -98,17 +98,33 @@ def _decision_search(searcher: Callable[[dict[Hashable, str]], Searcher],
 
 class _Replies:
     """What a fighter's own search chooses at a state (``opponent_model`` nested): its
-    horizon and beam, the rules' node budget, no hints; as ``CompiledPlanner.run``."""
+    horizon and beam, the rules' node budget, no hints; as ``CompiledPlanner.run``.
+
+    The search starts from ``settled(state)``: the score so far and the tallies (damage, hits,
+    defenses), which no move depends on, set to 0. A reply is then a function of where the
+    fighters are, what they do and how often each has used each label, the same at that state
+    in any decision's tree, so it is remembered for the bout (``memo``): the decider's
+    successive trees overlap, and each reply is a whole search of its own."""
 
     def __init__(self, game: BoutGame, rules: Rules) -> None:
         self.game, self.rules = game, rules
+        self.memo: dict[State, str] = {}
 
     def __call__(self, state: State) -> str:
-        game = self.game.for_decision(state)
-        result, _ = _decision_search(lambda _hints: Searcher(game, order=game.order), {},
-                                     state, self.rules)
-        move = result.move if result.move is not None else game.moves(state)[0]
-        return move.label
+        state = settled(state)
+        label = self.memo.get(state)
+        if label is None:
+            game = self.game.for_decision(state)
+            result, _ = _decision_search(lambda _hints: Searcher(game, order=game.order), {},
+                                         state, self.rules)
+            move = result.move if result.move is not None else game.moves(state)[0]
+            label = self.memo[state] = move.label
+        return label
+
+
+def settled(state: State) -> State:
+    """``state`` without what only counts the past: score 0, no damage, hits or defenses."""
+    return State(*(b._replace(damage=0.0, hits=0, defenses=0) for b in state[:2]), 0.0)
 
 
 class _Nested:

@@ -951,12 +951,23 @@ def reply(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
     choose with its own search: its horizon and beam, the rules' node budget, no hints; as
     CompiledPlanner.run (its retry with deepening, then the first legal move). The reply's
     search has its own buffers, w[8]; it sets the rules row's horizon and decision time for
-    itself and puts the decider's back."""
-    iw, table, ictl, ictr, ifr, iout = w[8]
+    itself and puts the decider's back. It starts from the row settled as decide.settled
+    (score and tallies 0), so it is a function of that row, remembered for the bout in the
+    memo (decide._Replies)."""
+    iw, table, ictl, ictr, ifr, iout, memo = w[8]
     rules, style = g[10], g[8]
     row, inner = w[0][ply], iw[0]
     for i in range(row.shape[0]):
         inner[0, i] = row[i]
+    inner[0, SCORE] = 0.0
+    for b in (BODY, BODY + BODY_WIDTH):
+        inner[0, b + DAMAGE], inner[0, b + HITS], inner[0, b + DEFENSES] = 0.0, 0.0, 0.0
+    key = state_key(inner[0], iw[7])
+    known = _recall(memo, key)
+    memo[2][0] += 1
+    if known >= 0:
+        memo[2][1] += 1
+        return known
     side, t = side_of(row, rules), time_of(row)
     taken = 0.0
     for i in range(USAGE, row.shape[0]):
@@ -981,7 +992,38 @@ def reply(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
     if at < 0:  # no search completed: the first legal move
         first_move(iw, g, ictl)
         at = 0
+    _remember(memo, key, iw[3][0, at])
     return iw[3][0, at]
+
+
+@_jit
+def _recall(memo, key) -> int:  # type: ignore[no-untyped-def]
+    """The reply remembered for ``key`` (a candidate slot), or -1."""
+    keys, slots = memo[0], memo[1]
+    mask = keys.shape[0] - 1
+    i = np.int64(key & np.uint64(mask))
+    for _ in range(PROBE):
+        if slots[i] < 0:
+            return -1
+        if keys[i] == key:
+            return slots[i]
+        i = (i + 1) & mask
+    return -1
+
+
+@_jit
+def _remember(memo, key, slot: int) -> None:  # type: ignore[no-untyped-def]
+    """Keep ``slot`` for ``key``; a full window gives up its first entry (a forgotten reply
+    is searched again, to the same answer)."""
+    keys, slots = memo[0], memo[1]
+    mask = keys.shape[0] - 1
+    home = i = np.int64(key & np.uint64(mask))
+    for _ in range(PROBE):
+        if slots[i] < 0 or keys[i] == key:
+            keys[i], slots[i] = key, slot
+            return
+        i = (i + 1) & mask
+    keys[home], slots[home] = key, slot
 
 
 @_jit

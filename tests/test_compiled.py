@@ -29,7 +29,9 @@ from planner.styles import load_rules, style
 
 PARAMS = yaml.safe_load((Path(__file__).resolve().parents[1] / "params.yaml").read_text())
 CFG = PARAMS["planner"]
-RULES = load_rules(CFG)
+# The engines' rules under "own": the reference's nested searches (Python inside Python)
+# take minutes for a bout; the nested model has tests of its own below, on small beams.
+RULES = dataclasses.replace(load_rules(CFG), opponent_model="own")
 FULL = (64, 64, 64, 1)  # every move the pruning rules leave, three decisions deep (as bench)
 runner = CliRunner()
 
@@ -137,14 +139,20 @@ def test_a_tiny_table_changes_the_cost_not_the_answer(lib, states):
 
 
 def test_whole_bouts_are_the_same_bytes_with_either_engine(data, tmp_path):
+    # Seed 3 with the defaults (the long fighter nests the short one's searches: 4 s, as
+    # the reference's nested searches are slow), seeds 4 and 5 under "own" for 8 s.
+    own = tmp_path / "own.yaml"
+    own.write_text(yaml.safe_dump({**PARAMS, "planner": {**CFG, "opponent_model": "own"}}))
     for seed in (3, 4, 5):
         files = {}
         for engine in ("reference", "compiled"):
             out = tmp_path / engine / f"bout_{seed}"  # the folder name is the bout id
             args = ["bout", "--tables", str(data / "curated"), "--raw", str(data / "raw"),
-                    "--out", str(out), "--a", "long", "--b", "short", "--seconds", "8",
-                    "--seed", str(seed), "--engine", engine]
-            result = runner.invoke(app, args + (["--html"] if seed == 3 else []))
+                    "--out", str(out), "--a", "long", "--b", "short",
+                    "--seconds", "4" if seed == 3 else "8", "--seed", str(seed),
+                    "--engine", engine]
+            result = runner.invoke(app, args + (["--html"] if seed == 3 else
+                                                ["--params", str(own)]))
             assert result.exit_code == 0, result.output
             files[engine] = {p.name: p.read_bytes() for p in out.iterdir()
                              if p.name != "summary.json"}
@@ -348,6 +356,38 @@ def test_the_nested_opponent_model_matches_the_reference(lib, states, answers):
         (m1, d1), (m2, d2) = ref_mm.decide(s), fast_mm.decide(s)
         assert (m1.label, d1.nodes) == (m2.label, d2.nodes)
         assert d1.value == pytest.approx(d2.value, abs=1e-9)
+
+
+def test_a_nested_reply_is_the_same_whatever_the_past_and_the_memo_changes_no_decision(
+        lib, states):
+    # A reply is the opponent's search from the state settled (score and tallies 0): the
+    # opponent's own search answers the same whatever score and tallies the state carries,
+    # so the bout's memo may hand a reply on wherever the state recurs.
+    from planner.decide import settled
+
+    far = dataclasses.replace(style(CFG, "long"), horizon_s=1.6, beam=(4, 3, 2))
+    near = dataclasses.replace(style(CFG, "short"), horizon_s=0.8, beam=(4, 2))
+    nested = dataclasses.replace(RULES, opponent_model="nested")
+    opponent = CompiledPlanner(lib, (far, near), dataclasses.replace(RULES,
+                                                                     opponent_model="own"))
+    theirs = [s for s in states if decider(s) == 1][:6]
+    assert len(theirs) == 6
+    for s in theirs:
+        other = s._replace(a=s.a._replace(damage=s.a.damage + 2.5, hits=s.a.hits + 3),
+                           b=s.b._replace(defenses=s.b.defenses + 4), score=s.score - 7.25)
+        assert settled(other) == settled(s) != s
+        assert opponent.run(other).label == opponent.run(settled(s)).label == \
+            opponent.run(s).label
+    mine = [s for s in states if decider(s) == 0][:6]
+    warm = CompiledPlanner(lib, (far, near), nested)
+    seen = [warm.run(s, hints=False) for s in mine + mine]  # the second pass: all remembered
+    asked, recalled = warm.replies
+    assert asked > 0 and recalled >= asked // 2
+    for s, got in zip(mine + mine, seen, strict=True):
+        cold = CompiledPlanner(lib, (far, near), nested).run(s, hints=False)
+        assert (got.label, got.value, got.nodes) == (cold.label, cold.value, cold.nodes)
+    own = dataclasses.replace(RULES, opponent_model="own")
+    assert CompiledPlanner(lib, (far, near), own).replies == (0, 0)
 
 
 def test_a_nested_reply_is_the_opponents_own_choice(lib, states):
