@@ -233,8 +233,9 @@ planner:
   # ahead than its opponent plays out the opponent's own search, horizon and beam, at each
   # of the opponent's decisions; the other fighter models as own). The decider's horizon
   # ends every line. Against a 1-s fighter, own made a 3-s one cautious (it met a 3-s
-  # opponent in its tree): 72.5-90% at 3 s on ten tables; nested, 100% on every one of
-  # them, at twice the experiments' time (docs/foresight.md: 2026-12-21, fourth round).
+  # opponent in its tree): at most 90% at 3 s on six tables of ten; nested, 100% at 3 s on
+  # all eleven tables tried, claim 2 on ten, at twice the experiments' time
+  # (docs/foresight.md: 2026-12-21, fourth round).
   opponent_model: nested
   # How the planner models a strike's outcome: threshold (it lands, and cuts, when its chance
   # is >= land_threshold) or chance (inside chance_band the search takes the expected value
