@@ -234,7 +234,7 @@ planner:
   # of the opponent's decisions; the other fighter models as own). The decider's horizon
   # ends every line. Against a 1-s fighter, own made a 3-s one cautious (it met a 3-s
   # opponent in its tree): at most 90% at 3 s on six tables of ten; nested, 100% at 3 s on
-  # all eleven tables tried, claim 2 on ten, at twice the experiments' time
+  # all eleven tables tried, claim 2 on ten, at 2.7 times the experiments' time
   # (docs/foresight.md: 2026-12-21, fourth round).
   opponent_model: nested
   # How the planner models a strike's outcome: threshold (it lands, and cuts, when its chance
