@@ -144,14 +144,20 @@ def nested_cost(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any],
     (medians) and their ratio."""
     far, near = _with(style(cfg, "long"), 3.0), _with(style(cfg, "long"), 1.0)
     times: dict[str, list[float]] = {"own": [], "nested": []}
+    asked = recalled = 0
     for k in range(runs):
         for model in times:
-            times[model].append(_bout(lib, dataclasses.replace(rules, opponent_model=model),
-                                      far, 20.0, 200 + k, other=near)[1])
+            bout, seconds = _bout(lib, dataclasses.replace(rules, opponent_model=model),
+                                  far, 20.0, 200 + k, other=near)
+            times[model].append(seconds)
+            if model == "nested":
+                asked, recalled = asked + bout.replies[0], recalled + bout.replies[1]
     med = {m: statistics.median(t) for m, t in times.items()}
     return {"bout_20s_3s_vs_1s_own_s": round(med["own"], 3),
             "bout_20s_3s_vs_1s_nested_s": round(med["nested"], 3),
-            "nested_over_own": round(med["nested"] / med["own"], 2)}
+            "nested_over_own": round(med["nested"] / med["own"], 2),
+            "nested_replies_asked": asked, "nested_replies_recalled": recalled,
+            "nested_recall_share": round(recalled / max(asked, 1), 3)}
 
 
 def bout_shares(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any]) -> dict[str, Any]:

@@ -61,6 +61,9 @@ class Bout:
     # Per side, the strikes its defenses stopped before the bell (set by run_bout; the final
     # state's counts include those the world resolved after it).
     defenses: tuple[int, int] = (0, 0)
+    # opponent_model nested: the replies the planner's searches asked for, and how many its
+    # memo already had (not in the summary: a cost, like the nodes' times, not a result).
+    replies: tuple[int, int] = (0, 0)
 
     def summarise(self) -> dict[str, Any]:
         """The summary of the bout as it stands (the export adds its foot figures)."""
@@ -167,7 +170,8 @@ def run_bout(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,
         s.end_t = min(s.end_t, seconds)
     track = _track(steps, seconds)
     bout = Bout(bout_id, seed, (styles[0].name, styles[1].name), seconds, all_steps, decisions,
-                state, track, states, performers=performers, defenses=(stopped[0], stopped[1]))
+                state, track, states, performers=performers, defenses=(stopped[0], stopped[1]),
+                replies=planner.replies)
     bout.summary = _summary(bout)
     return bout
 

@@ -71,6 +71,8 @@ class CompiledPlanner:
         self._frames = _frames()
         self._n = n
         self._deepen, self._minimax = kernel.deepen, kernel.minimax
+        # Replies asked for and recalled (kernel.reply's memo counts them; 0 unless nested).
+        self._tally = np.zeros(2, dtype=np.int64)
         if rules.opponent_model == "nested":
             # The replies' own search: its buffers, one table (no hints), its budget, and
             # the bout's replies so far (kernel.reply's memo: keys, candidate slots, and
@@ -78,7 +80,7 @@ class CompiledPlanner:
             ctl = np.array([0.0, 0.0, math.inf, 0.0, _node_limit(rules.budget_nodes),
                             float(deepens(rules))])
             memo = (np.zeros(_MEMO, dtype=np.uint64), np.full(_MEMO, -1, dtype=np.int64),
-                    np.zeros(2, dtype=np.int64))
+                    self._tally)
             self._w = (*self._w, (_work(width, m), _table(size), ctl,
                                   np.zeros(kernel.N_COUNTERS, dtype=np.int64), _frames(),
                                   np.zeros(7), memo))
@@ -88,10 +90,7 @@ class CompiledPlanner:
     def replies(self) -> tuple[int, int]:
         """``opponent_model`` nested: the replies its searches asked for so far, and how many
         of those the memo already had ((0, 0) under another model)."""
-        if len(self._w) < 9:
-            return 0, 0
-        tally = self._w[8][6][2]
-        return int(tally[0]), int(tally[1])
+        return int(self._tally[0]), int(self._tally[1])
 
     def run(self, state: State, *, search: str | None = None, deepening: bool | None = None,
             use_table: bool = True, nodes: int | None = None,

@@ -50,6 +50,13 @@ class Planner:
         self._replies = (_Replies(BoutGame(library, styles, rules, performers), rules)
                          if rules.opponent_model == "nested" else None)
 
+    @property
+    def replies(self) -> tuple[int, int]:
+        """``opponent_model`` nested: the replies asked for so far, and how many of those the
+        memo already had ((0, 0) under another model)."""
+        return (0, 0) if self._replies is None else (self._replies.tally[0],
+                                                      self._replies.tally[1])
+
     def decide(self, state: State) -> tuple[Move, Decision]:
         game: Any = self.model.for_decision(state)
         if self._replies is not None:
@@ -109,10 +116,13 @@ class _Replies:
     def __init__(self, game: BoutGame, rules: Rules) -> None:
         self.game, self.rules = game, rules
         self.memo: dict[State, str] = {}
+        self.tally = [0, 0]  # replies asked for, and how many of them the memo had
 
     def __call__(self, state: State) -> str:
         state = settled(state)
         label = self.memo.get(state)
+        self.tally[0] += 1
+        self.tally[1] += label is not None
         if label is None:
             game = self.game.for_decision(state)
             result, _ = _decision_search(lambda _hints: Searcher(game, order=game.order), {},
@@ -158,6 +168,9 @@ def deepens(rules: Rules) -> bool:
 
 class Decider(Protocol):
     def decide(self, state: State) -> tuple[Move, Decision]: ...
+
+    @property
+    def replies(self) -> tuple[int, int]: ...
 
 
 def make_planner(library: ActionLibrary, styles: tuple[Style, Style], rules: Rules,

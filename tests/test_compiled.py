@@ -335,12 +335,16 @@ def test_the_nested_opponent_model_matches_the_reference(lib, states, answers):
     styles = (far, near)
     ref, fast = Planner(lib, styles, nested), CompiledPlanner(lib, styles, nested)
     own = CompiledPlanner(lib, styles, RULES)
-    changed = 0
     for s in states[:8] + answers[:2]:
         (m1, d1), (m2, d2) = ref.decide(s), fast.decide(s)
         assert m1.label == m2.label and d1.value == pytest.approx(d2.value, abs=1e-9)
         assert (d1.nodes, d1.cutoffs, d1.table_hits, d1.depth, d1.complete) == (
             d2.nodes, d2.cutoffs, d2.table_hits, d2.depth, d2.complete)
+    # Both engines ask for the same replies and remember them alike (none recurred here).
+    assert ref.replies == fast.replies and ref.replies[0] > 0
+    asked = fast.replies[0]
+    changed = 0
+    for s in states[:8] + answers[:2]:
         plain = own.run(s, hints=False)
         mine = fast.run(s, hints=False)
         if decider(s) == 1:  # the 0.8-s fighter does not nest: "own" to the last bit
@@ -350,6 +354,8 @@ def test_the_nested_opponent_model_matches_the_reference(lib, states, answers):
             changed += (mine.value, mine.nodes) != (plain.value, plain.nodes)
     assert changed  # modelling the opponent's own search is another model
     assert {decider(s) for s in states[:8]} == {0, 1}
+    # The same states searched again: every reply comes from the memo.
+    assert fast.replies == (2 * asked, asked) and own.replies == (0, 0)
     ref_mm, fast_mm = (Planner(lib, styles, nested, "minimax"),
                        CompiledPlanner(lib, styles, nested, "minimax"))
     for s in [s for s in states[:8] if decider(s) == 0][:2]:
