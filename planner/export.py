@@ -17,7 +17,10 @@ The skeleton is the source performer's own; units are the source file's.
 
 from __future__ import annotations
 
+import copy
+import functools
 import math
+import os
 import statistics
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -106,6 +109,37 @@ def load_source(raw: Path, take_id: str, fighter: str,
     return SourceMotion(motion, scale, np.radians(canon.yaw_deg), world[:, 0, [0, 2]] * scale,
                         pos, rot, "".join(chans[k][0] for k in rot), feet_m, floor,
                         _legs(motion, index))
+
+
+def _take_stamp(raw: Path, take_id: str) -> tuple[tuple[str, int, int], ...]:
+    """The take folder's files as (name, mtime_ns, size): a changed take reads afresh."""
+    with os.scandir(Path(raw) / take_id) as it:
+        return tuple(sorted((e.name, e.stat().st_mtime_ns, e.stat().st_size)
+                            for e in it if e.is_file()))
+
+
+# ((skeleton name, ((generic joint, the file's joint), ...)), ...): a hashable joint map
+Maps = tuple[tuple[str, tuple[tuple[str, str], ...]], ...]
+
+
+@functools.lru_cache(maxsize=16)
+def _cached_source(raw: str, take_id: str, fighter: str, maps: Maps | None,
+                   stamp: tuple[tuple[str, int, int], ...]) -> SourceMotion:
+    skeletons = None if maps is None else {name: dict(pairs) for name, pairs in maps}
+    return load_source(Path(raw), take_id, fighter, skeletons)
+
+
+def source_of(raw: Path, take_id: str, fighter: str,
+              skeletons: Mapping[str, Mapping[str, str]] | None = None) -> SourceMotion:
+    """``load_source``, remembered per process while the take's files stay as they were:
+    the experiments stitch hundreds of bouts from the same few takes, and reading a take
+    again was 43% of a bout's stitching. A copy: stitching sets its contacts."""
+    maps = None if skeletons is None else tuple(sorted(
+        (str(name), tuple(sorted((str(k), str(v)) for k, v in (m or {}).items())))
+        for name, m in skeletons.items()))
+    root = Path(raw).resolve()
+    return copy.deepcopy(_cached_source(str(root), take_id, fighter, maps,
+                                        _take_stamp(root, take_id)))
 
 
 def _legs(motion: Motion, index: Mapping[str, int]) -> tuple[Leg, ...]:
@@ -350,7 +384,7 @@ def stitch_bout(bout: Bout, raw: Path, curated: Path, blend_s: float, *,
     for fighter, performer in zip(("A", "B"), bout.performers, strict=True):
         steps = sorted((s for s in bout.steps if s.fighter == fighter), key=lambda s: s.start_t)
         clips = pick_clips(steps, actions, graph, performer)  # the clips of whom it plays
-        sources = {take: load_source(raw, take, performer, skeletons)
+        sources = {take: source_of(raw, take, performer, skeletons)
                    for take in sorted({c[0] for c in clips})}
         figures: dict[str, Any] = {}
         if cfg is not None:

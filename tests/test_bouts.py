@@ -28,7 +28,15 @@ from planner.bouts import (
     tie_side,
     write_bout,
 )
-from planner.export import FADE_SPEED_MPS, _fade_frames, load_source, pick_clips, stitch
+from planner.export import (
+    FADE_SPEED_MPS,
+    _cached_source,
+    _fade_frames,
+    load_source,
+    pick_clips,
+    source_of,
+    stitch,
+)
 from planner.library import load_library
 from planner.styles import StyleError
 
@@ -319,6 +327,35 @@ def test_junction_blends_last_a_time_not_a_frame_count(data):
     bounds = sorted(fades) + [len(hard)]
     for f0, nxt in zip(bounds[:-1], bounds[1:], strict=True):
         assert fades[f0] >= n and not moved[f0 + fades[f0]:nxt].any()
+
+
+def test_a_source_take_is_read_once_and_afresh_when_its_files_change(data, tmp_path):
+    import dataclasses
+    import shutil
+
+    from pipeline.bvh import write_bvh
+
+    raw = tmp_path / "raw"
+    shutil.copytree(data / "raw" / "synth_000", raw / "synth_000")
+    plain = load_source(raw, "synth_000", "A")
+    first = source_of(raw, "synth_000", "A")
+    assert np.array_equal(first.motion.frames, plain.motion.frames)
+    assert np.array_equal(first.ground, plain.ground) and first.legs == plain.legs
+    first.contacts = np.ones((len(first.ground), 2), dtype=bool)  # stitching sets these
+    first.motion.frames[:] = 0.0
+    hits = _cached_source.cache_info().hits
+    again = source_of(raw, "synth_000", "A")
+    assert _cached_source.cache_info().hits == hits + 1  # not read again
+    assert again.contacts is None and np.array_equal(again.motion.frames, plain.motion.frames)
+    # The take's file rewritten: read afresh, whatever the cache holds.
+    bvh = raw / "synth_000" / "A.bvh"
+    full = read_bvh(bvh)
+    shifted = full.frames.copy()
+    shifted[:, 0] += 10.0  # the root's first position channel: the whole take moved
+    write_bvh(dataclasses.replace(full, frames=shifted), bvh)
+    fresh = source_of(raw, "synth_000", "A")
+    assert not np.array_equal(fresh.ground, plain.ground)
+    assert np.array_equal(fresh.ground, load_source(raw, "synth_000", "A").ground)
 
 
 def test_a_far_jump_fades_longer_so_the_fade_stays_under_its_speed(data):
