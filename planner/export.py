@@ -111,11 +111,12 @@ def load_source(raw: Path, take_id: str, fighter: str,
                         _legs(motion, index))
 
 
-def _take_stamp(raw: Path, take_id: str) -> tuple[tuple[str, int, int], ...]:
-    """The take folder's files as (name, mtime_ns, size): a changed take reads afresh."""
-    with os.scandir(Path(raw) / take_id) as it:
-        return tuple(sorted((e.name, e.stat().st_mtime_ns, e.stat().st_size)
-                            for e in it if e.is_file()))
+def _take_stamp(raw: Path, take_id: str, fighter: str) -> tuple[tuple[str, int, int], ...]:
+    """What a fighter's source is read from (take.yaml and its BVH file) as (path, mtime_ns,
+    size): a changed file reads afresh. A bad take fails here as ``load_take`` says."""
+    take = load_take(Path(raw) / take_id)
+    files = (take.folder / "take.yaml", take.fighters[fighter].file)
+    return tuple((str(f), (st := os.stat(f)).st_mtime_ns, st.st_size) for f in files)
 
 
 # ((skeleton name, ((generic joint, the file's joint), ...)), ...): a hashable joint map
@@ -125,6 +126,7 @@ Maps = tuple[tuple[str, tuple[tuple[str, str], ...]], ...]
 @functools.lru_cache(maxsize=16)
 def _cached_source(raw: str, take_id: str, fighter: str, maps: Maps | None,
                    stamp: tuple[tuple[str, int, int], ...]) -> SourceMotion:
+    # ``stamp`` is only part of the key: a take whose files changed is another entry.
     skeletons = None if maps is None else {name: dict(pairs) for name, pairs in maps}
     return load_source(Path(raw), take_id, fighter, skeletons)
 
@@ -139,7 +141,7 @@ def source_of(raw: Path, take_id: str, fighter: str,
         for name, m in skeletons.items()))
     root = Path(raw).resolve()
     return copy.deepcopy(_cached_source(str(root), take_id, fighter, maps,
-                                        _take_stamp(root, take_id)))
+                                        _take_stamp(root, take_id, fighter)))
 
 
 def _legs(motion: Motion, index: Mapping[str, int]) -> tuple[Leg, ...]:

@@ -334,6 +334,7 @@ def test_a_source_take_is_read_once_and_afresh_when_its_files_change(data, tmp_p
     import shutil
 
     from pipeline.bvh import write_bvh
+    from pipeline.take import TakeError
 
     raw = tmp_path / "raw"
     shutil.copytree(data / "raw" / "synth_000", raw / "synth_000")
@@ -356,6 +357,9 @@ def test_a_source_take_is_read_once_and_afresh_when_its_files_change(data, tmp_p
     fresh = source_of(raw, "synth_000", "A")
     assert not np.array_equal(fresh.ground, plain.ground)
     assert np.array_equal(fresh.ground, load_source(raw, "synth_000", "A").ground)
+    (raw / "nothing").mkdir()  # a bad take: the error load_take gives, naming the file
+    with pytest.raises(TakeError, match=r"nothing.take\.yaml: missing"):
+        source_of(raw, "nothing", "A")
 
 
 def test_a_far_jump_fades_longer_so_the_fade_stays_under_its_speed(data):
