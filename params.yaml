@@ -237,6 +237,11 @@ planner:
   # all eleven tables tried, claim 2 on ten, at 2.7 times the experiments' time
   # (docs/foresight.md: 2026-12-21, fourth round).
   opponent_model: nested
+  # nested: where the opponent's search that the decider plays out ends: own (its whole
+  # horizon, past the decider's where it reaches further) or decider (no later than the
+  # decider's horizon: nothing in the decider's head looks further ahead than the decider).
+  # decider halves the experiments' nested bouts (docs/foresight.md: 2026-12-21, sixth round).
+  reply_horizon: decider
   # How the planner models a strike's outcome: threshold (it lands, and cuts, when its chance
   # is >= land_threshold) or chance (inside chance_band the search takes the expected value
   # over landing and missing; outside it, the threshold). Measured on nine tables, chance

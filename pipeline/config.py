@@ -288,6 +288,8 @@ class PlannerConfig:
     styles: dict[str, StyleConfig]
     half_life_share: float | None = bounds(ge=0, le=10, optional=True)  # of the horizon
     first_at_ties: Literal["A", "B"] = "A"  # who decides first when both are due together
+    # nested: the replies' search ends at its own horizon or, no later, at the decider's
+    reply_horizon: Literal["own", "decider"] = "own"
 
 
 @dataclass(frozen=True)

@@ -111,24 +111,31 @@ class _Replies:
     defenses), which no move depends on, set to 0. A reply is then a function of where the
     fighters are, what they do and how often each has used each label, the same at that state
     in any decision's tree, so it is remembered for the bout (``memo``): the decider's
-    successive trees overlap, and each reply is a whole search of its own."""
+    successive trees overlap, and each reply is a whole search of its own. Under
+    ``reply_horizon`` decider the search ends at ``until`` (the decider's horizon) where its
+    own would reach further, and such a reply is remembered with that end."""
 
     def __init__(self, game: BoutGame, rules: Rules) -> None:
         self.game, self.rules = game, rules
-        self.memo: dict[State, str] = {}
+        self.memo: dict[Hashable, str] = {}
         self.tally = [0, 0]  # replies asked for, and how many of them the memo had
 
-    def __call__(self, state: State) -> str:
+    def __call__(self, state: State, until: float = math.inf) -> str:
         state = settled(state)
-        label = self.memo.get(state)
+        end = state.t + self.game.styles[self.game.side(state)].horizon_s
+        cut = self.rules.reply_horizon == "decider" and end > until
+        key: Hashable = (state, until) if cut else state
+        label = self.memo.get(key)
         self.tally[0] += 1
         self.tally[1] += label is not None
         if label is None:
             game = self.game.for_decision(state)
+            if cut:
+                game.horizon_end = until
             result, _ = _decision_search(lambda _hints: Searcher(game, order=game.order), {},
                                          state, self.rules)
             move = result.move if result.move is not None else game.moves(state)[0]
-            label = self.memo[state] = move.label
+            label = self.memo[key] = move.label
         return label
 
 
@@ -153,7 +160,8 @@ class _Nested:
             return self.game.moves(state)
         chosen = self._chosen.get(state)
         if chosen is None:
-            chosen = self._chosen[state] = [self.game.choose(state, self.replies(state))]
+            chosen = self._chosen[state] = [
+                self.game.choose(state, self.replies(state, self.game.horizon_end))]
         return chosen
 
     def __getattr__(self, name: str) -> Any:  # play, value, key, order, ...: the game's own

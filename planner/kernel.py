@@ -45,7 +45,8 @@ S_HORIZON, S_RANGE, S_WL, S_WF, S_WC, S_HALF_LIFE = range(6)
 # rules[field]
 (R_MIN_SEP, R_MIN_SEP_SQ, R_MAX_TURN, R_COS_BACK, R_LAND, R_REACH_SOFT, R_RANGE_SD, R_FACE,
  R_OVERLAP, R_DURATION_COST, R_USAGE_COST, R_PERCEPTION, R_THEIRS, R_CHANCE, R_CHANCE_LO,
- R_CHANCE_HI, R_SETTLE, R_HORIZON_END, R_T0, R_HALF_LIFE, R_RING, R_FIRST) = range(22)
+ R_CHANCE_HI, R_SETTLE, R_HORIZON_END, R_T0, R_HALF_LIFE, R_RING, R_FIRST,
+ R_REPLY_CAP) = range(23)
 # R_HORIZON_END, R_T0 (the searched decision's time) and R_HALF_LIFE (the decider's) are set
 # per search
 # cand[ply, j, field]: one decision's candidates; the last j of each ply is carrying on
@@ -949,11 +950,13 @@ def first_move(w, g, ctl) -> int:  # type: ignore[no-untyped-def]
 def reply(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
     """The candidate (index into cand[ply]) that the fighter deciding at stack[ply] would
     choose with its own search: its horizon and beam, the rules' node budget, no hints; as
-    CompiledPlanner.run (its retry with deepening, then the first legal move). The reply's
-    search has its own buffers, w[8]; it sets the rules row's horizon and decision time for
-    itself and puts the decider's back. It starts from the row settled as decide.settled
-    (score and tallies 0), so it is a function of that row, remembered for the bout in the
-    memo (decide._Replies)."""
+    CompiledPlanner.run (its retry with deepening, then the first legal move). Under
+    R_REPLY_CAP (planner.reply_horizon decider) its horizon ends no later than the decider's.
+    The reply's search has its own buffers, w[8]; it sets the rules row's horizon and
+    decision time for itself and puts the decider's back. It starts from the row settled as
+    decide.settled (score and tallies 0), so it is a function of that row (and of its
+    horizon's end where the cap cuts it), remembered for the bout in the memo
+    (decide._Replies)."""
     iw, table, ictl, ictr, ifr, iout, memo = w[8]
     rules, style = g[10], g[8]
     row, inner = w[0][ply], iw[0]
@@ -963,16 +966,20 @@ def reply(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
     for b in (BODY, BODY + BODY_WIDTH):
         inner[0, b + DAMAGE], inner[0, b + HITS], inner[0, b + DEFENSES] = 0.0, 0.0, 0.0
     key = state_key(inner[0], iw[7])
+    side, t = side_of(row, rules), time_of(row)
+    end = t + style[side, S_HORIZON]
+    if rules[R_REPLY_CAP] != 0.0 and end > ctl[CTL_HORIZON_END]:
+        end = ctl[CTL_HORIZON_END]
+        key = _keyed_by(key, end, iw[7])  # a cut reply differs with where the cut falls
     known = _recall(memo, key)
     memo[2][0] += 1
     if known >= 0:
         memo[2][1] += 1
         return known
-    side, t = side_of(row, rules), time_of(row)
     taken = 0.0
     for i in range(USAGE, row.shape[0]):
         taken += row[i]
-    ictl[CTL_HORIZON_END] = t + style[side, S_HORIZON]
+    ictl[CTL_HORIZON_END] = end
     ictl[CTL_ROOT_SIDE], ictl[CTL_DEADLINE], ictl[CTL_PLY0] = side, ctl[CTL_DEADLINE], taken
     end0, t0, hl0 = rules[R_HORIZON_END], rules[R_T0], rules[R_HALF_LIFE]
     rules[R_HORIZON_END], rules[R_T0] = ictl[CTL_HORIZON_END], t
@@ -994,6 +1001,16 @@ def reply(w, g, ctl, ply: int) -> int:  # type: ignore[no-untyped-def]
         at = 0
     _remember(memo, key, iw[3][0, at])
     return iw[3][0, at]
+
+
+@_jit
+def _keyed_by(key, end: float, scratch):  # type: ignore[no-untyped-def]
+    """``key`` mixed with the bits of ``end`` (as the memo's (state, end) tuples tell two
+    ends apart)."""
+    scratch[0] = end + 0.0
+    h = (key ^ scratch.view(np.uint64)[0]) * np.uint64(0x9E3779B97F4A7C15)
+    h ^= h >> np.uint64(29)
+    return h
 
 
 @_jit

@@ -92,7 +92,7 @@ def pack_game(game: BoutGame) -> PackedGame:
                       r.perception_s, float(r.opponent_model == "theirs"),
                       float(r.landing_model == "chance"), *r.chance_band,
                       float(r.horizon_strikes == "expected"), np.inf, 0.0, r.half_life_s,
-                      r.ring_m, float(game.first)])
+                      r.ring_m, float(game.first), float(r.reply_horizon == "decider")])
     return PackedGame(tuple(game.labels), kind, succ, n_succ, move, any_strike,
                       game._answer.copy(), game._latest.copy(), reaction, style, beam, rules)
 

@@ -93,6 +93,11 @@ class Rules:
     # ending together), and whose strike resolves first when two land together. The second
     # decider sees the first's choice, an edge: the experiments alternate it.
     first_at_ties: str = "A"
+    # opponent_model nested: where the opponent's search that the decider plays out in its
+    # head ends: "own" (the opponent's whole horizon, past the decider's where it reaches
+    # further) or "decider" (no later than the decider's own horizon: nothing in its head
+    # looks further ahead than it does).
+    reply_horizon: str = "own"
 
 
 _STYLE_FIELDS = ("horizon_s", "range_m", "wl", "wf", "wc")  # and beam
@@ -109,6 +114,7 @@ def _number(where: str, value: Any, *, positive: bool = False) -> float:
 OPPONENT_MODELS = ("own", "theirs", "nested")
 LANDING_MODELS = ("threshold", "chance")
 HORIZON_STRIKES = ("expected", "ignore")
+REPLY_HORIZONS = ("own", "decider")
 TIE_SIDES = ("A", "B")
 ANSWER_FROM = ("idle", "transition", "defense")  # categories an answer may cut short
 
@@ -242,4 +248,6 @@ def load_rules(cfg: Mapping[str, Any]) -> Rules:
         answer_from=_categories("planner.answer_from",
                                 cfg.get("answer_from", ["idle", "transition"])),
         first_at_ties=_choice("planner.first_at_ties", cfg.get("first_at_ties", "A"), TIE_SIDES),
+        reply_horizon=_choice("planner.reply_horizon", cfg.get("reply_horizon", "own"),
+                              REPLY_HORIZONS),
     )

@@ -342,6 +342,11 @@ def test_the_nested_opponent_model_matches_the_reference(lib, states, answers):
             d2.nodes, d2.cutoffs, d2.table_hits, d2.depth, d2.complete)
     # Both engines ask for the same replies and remember them alike (none recurred here).
     assert ref.replies == fast.replies and ref.replies[0] > 0
+    # reply_horizon decider (params.yaml): replies whose own horizon reaches past the
+    # decider's were cut there, and remembered with that end; the others were not.
+    assert nested.reply_horizon == "decider"
+    cut = [k for k in ref._replies.memo if type(k) is tuple]
+    assert 0 < len(cut) < len(ref._replies.memo)
     asked = fast.replies[0]
     changed = 0
     for s in states[:8] + answers[:2]:
@@ -400,7 +405,7 @@ def test_a_nested_reply_is_the_opponents_own_choice(lib, states):
     from planner.decide import _Nested, _Replies
 
     styles = (dataclasses.replace(style(CFG, "long"), horizon_s=2.0), style(CFG, "short"))
-    nested = dataclasses.replace(RULES, opponent_model="nested")
+    nested = dataclasses.replace(RULES, opponent_model="nested", reply_horizon="own")
     model, replies = BoutGame(lib, styles, nested), _Replies(BoutGame(lib, styles, nested),
                                                              nested)
     opponent = CompiledPlanner(lib, styles, RULES)  # B's own search, as it plays
@@ -420,3 +425,38 @@ def test_a_nested_reply_is_the_opponents_own_choice(lib, states):
                 assert reply.label == opponent.run(child).label
                 checked += 1
     assert checked >= 3 and wide >= 2
+
+
+def test_a_reply_cut_at_the_deciders_horizon_looks_no_further_and_is_kept_by_its_end(
+        lib, states):
+    # reply_horizon decider: the opponent's search that the decider plays out ends where the
+    # decider's own horizon does, when the opponent's would reach further; an end beyond the
+    # opponent's own horizon cuts nothing.
+    from planner.decide import _Replies, settled
+    from planner.search import Budget
+
+    styles = (dataclasses.replace(style(CFG, "long"), horizon_s=2.0), style(CFG, "short"))
+    h = styles[1].horizon_s
+    cut_rules = dataclasses.replace(RULES, opponent_model="nested", reply_horizon="decider")
+    whole_rules = dataclasses.replace(cut_rules, reply_horizon="own")
+    theirs = [s for s in states if decider(s) == 1][:8]
+    assert len(theirs) == 8
+    differs = 0
+    for s in theirs:
+        cut = _Replies(BoutGame(lib, styles, cut_rules), cut_rules)
+        whole = _Replies(BoutGame(lib, styles, whole_rules), whole_rules)
+        own = whole(s, s.t + 0.2)  # "own" ignores the decider's end
+        assert cut(s) == cut(s, s.t + h + 0.5) == own  # no cut: one reply, the second recalled
+        assert cut.tally == [2, 1] and list(cut.memo) == [settled(s)]
+        near = cut(s, s.t + 0.2)
+        assert cut(s, s.t + 0.2) == near and cut.tally == [4, 2]  # kept by state and end
+        cut(s, s.t + 0.4)
+        assert cut.tally == [5, 2] and len(cut.memo) == 3
+        differs += near != own
+        # The cut reply is the opponent's search with its horizon ending at the cut.
+        game = BoutGame(lib, styles, whole_rules).for_decision(s)
+        game.horizon_end = s.t + 0.2
+        found = Searcher(game, order=game.order).once(
+            settled(s), 64, Budget(nodes=cut_rules.budget_nodes, depth=64)).move
+        assert near == found.label
+    assert differs  # looking 0.2 s ahead, not 1 s, changes some replies
