@@ -139,25 +139,32 @@ def _bout(lib: ActionLibrary, rules: Rules, st: Style, seconds: float, seed: int
 def nested_cost(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any],
                 runs: int) -> dict[str, Any]:
     """A 20-s bout of the long style at 3 s against it at 1 s (the horizon curve's last
-    point), its opponent modelled as ``own`` and as ``nested`` (the 3-s fighter plays out
-    the 1-s one's own search at each of its decisions), runs alternating: wall seconds
-    (medians) and their ratio."""
+    point), its opponent modelled as ``own``, as ``nested`` with the replies cut at the
+    decider's horizon (``reply_horizon`` decider, the default) and nested with each reply's
+    whole horizon (``reply_horizon`` own), runs alternating: wall seconds (medians), their
+    ratios and the replies asked for and recalled."""
     far, near = _with(style(cfg, "long"), 3.0), _with(style(cfg, "long"), 1.0)
-    times: dict[str, list[float]] = {"own": [], "nested": []}
-    asked = recalled = 0
+    models = {"own": dataclasses.replace(rules, opponent_model="own"),
+              "nested": dataclasses.replace(rules, opponent_model="nested",
+                                            reply_horizon="decider"),
+              "nested_whole": dataclasses.replace(rules, opponent_model="nested",
+                                                  reply_horizon="own")}
+    times: dict[str, list[float]] = {m: [] for m in models}
+    tally = {m: [0, 0] for m in models}
     for k in range(runs):
-        for model in times:
-            bout, seconds = _bout(lib, dataclasses.replace(rules, opponent_model=model),
-                                  far, 20.0, 200 + k, other=near)
+        for model, r in models.items():
+            bout, seconds = _bout(lib, r, far, 20.0, 200 + k, other=near)
             times[model].append(seconds)
-            if model == "nested":
-                asked, recalled = asked + bout.replies[0], recalled + bout.replies[1]
+            tally[model] = [tally[model][0] + bout.replies[0], tally[model][1] + bout.replies[1]]
     med = {m: statistics.median(t) for m, t in times.items()}
-    return {"bout_20s_3s_vs_1s_own_s": round(med["own"], 3),
-            "bout_20s_3s_vs_1s_nested_s": round(med["nested"], 3),
-            "nested_over_own": round(med["nested"] / med["own"], 2),
-            "nested_replies_asked": asked, "nested_replies_recalled": recalled,
-            "nested_recall_share": round(recalled / max(asked, 1), 3)}
+    out: dict[str, Any] = {f"bout_20s_3s_vs_1s_{m}_s": round(med[m], 3) for m in models}
+    out["nested_over_own"] = round(med["nested"] / med["own"], 2)
+    out["nested_cut_over_whole"] = round(med["nested"] / med["nested_whole"], 2)
+    for m in ("nested", "nested_whole"):
+        asked, recalled = tally[m]
+        out.update({f"{m}_replies_asked": asked, f"{m}_replies_recalled": recalled,
+                    f"{m}_recall_share": round(recalled / max(asked, 1), 3)})
+    return out
 
 
 def bout_shares(lib: ActionLibrary, rules: Rules, cfg: dict[str, Any]) -> dict[str, Any]:
