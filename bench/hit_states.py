@@ -51,7 +51,7 @@ def hit_states(curated: Path, params: dict[str, Any], horizon: float,
     library = load_library(curated)
     if swap:
         library = swapped(library, swap)
-    log: list[tuple[int, float, bool, str]] = []
+    log: list[tuple[int, float, bool, str, float]] = []
     resolve = bout_module._World._resolve
 
     def logged(world: Any, state: Any, side: int, ti: float) -> Any:
@@ -59,7 +59,7 @@ def hit_states(curated: Path, params: dict[str, Any], horizon: float,
         p, _ = world._chance(attacker, victim, world.kinds[side][attacker.label], ti)
         after = resolve(world, state, side, ti)
         log.append((side, p, after[side].hits > attacker.hits,
-                    world.kinds[1 - side][victim.label].category))
+                    world.kinds[1 - side][victim.label].category, ti))
         return after
 
     out: dict[str, Any] = {"horizon_s": horizon, "swap": sorted(swap or ())}
@@ -75,7 +75,9 @@ def hit_states(curated: Path, params: dict[str, Any], horizon: float,
             perf = spec.performers[0]
             h = [played.summary["hits"][s] for s in ("A", "B")]
             hits[perf].append([h[first], h[1 - first]])
-            for side, p, landed, category in log:
+            for side, p, landed, category, ti in log:
+                if ti >= spec.seconds:  # past the bell: the bout counts it for nothing
+                    continue
                 rows[(perf, "far" if side == first else "1s")].append((p, landed, category))
     finally:
         bout_module._World._resolve = resolve  # type: ignore[method-assign]
