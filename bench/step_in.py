@@ -28,6 +28,7 @@ import yaml
 from bench.foresight import override, set_values
 from pipeline.executor import map_jobs
 from planner.bouts import BoutSpec, _hits_after_step, group_bout, play
+from planner.library import load_library
 
 # (spec, tables, planner params, the outboxer's side)
 Job = tuple[BoutSpec, str, dict[str, Any], str]
@@ -36,10 +37,20 @@ COUNTED = ("attack", "defense", "step_back", "step_forward")
 
 def _one(job: Job) -> dict[str, Any]:
     spec, curated, cfg, side = job
-    table = play(spec, Path(curated), cfg).table()
+    bout = play(spec, Path(curated), cfg)
+    table = bout.table()
     other = "B" if side == "A" else "A"
     mine, theirs = table[table["fighter"] == side], table[table["fighter"] == other]
-    landed = mine.loc[mine["hit_landed"].fillna(False).astype(bool), "start_t"].to_numpy()
+    hit = mine[mine["hit_landed"].fillna(False).astype(bool)]
+    landed = hit["start_t"].to_numpy()
+    # Pelvis to pelvis when each hit was launched (the planned track), against the striking
+    # limb's reach: a hit launched from further out closed the rest with its own step in.
+    tr = bout.track
+    at = np.interp(landed, tr[:, 0], np.hypot(tr[:, 4] - tr[:, 1], tr[:, 5] - tr[:, 2]))
+    kinds = load_library(Path(curated)).kinds[bout.performers["AB".index(side)]]
+    # the limb's reach as the game takes it (planner.game: the label's limb in the library)
+    reach = np.array([cfg["reach_m"].get(kinds[str(label)].limb or "", 0.0)
+                      for label in hit["label"]])
     starts, ends = theirs["start_t"].to_numpy(), theirs["end_t"].to_numpy()
     cats = theirs["category"].to_numpy()
     during = Counter()
@@ -49,6 +60,9 @@ def _one(job: Job) -> dict[str, Any]:
     after = _hits_after_step(table)
     return {"hits": [int(len(landed)), int(theirs["hit_landed"].fillna(False).astype(bool).sum())],
             "after_step": int(after[side]), "during": dict(during),
+            "launch_m": [round(float(v), 4) for v in at],
+            "outside_reach": int((at > reach).sum()),
+            "counters": int(hit["counter"].fillna(False).astype(bool).sum()),
             "counts": {who: _counts(rows) for who, rows in (("outboxer", mine),
                                                               ("infighter", theirs))}}
 
@@ -84,6 +98,13 @@ def step_in(curated: Path, params: dict[str, Any], bouts: int,
             "outboxer_outhits": round(float((hits[:, 0] > hits[:, 1]).mean()), 3),
             "outboxer_hits": landed,
             "after_step_forward": round(sum(r["after_step"] for r in res) / max(landed, 1), 3),
+            # Claim 4's second half read another way: hits launched from beyond the limb's
+            # reach (the strike's own step in closed the rest), and counters.
+            "launched_outside_reach": round(sum(r["outside_reach"] for r in res)
+                                            / max(landed, 1), 3),
+            "median_launch_distance_m": round(float(np.median(
+                [d for r in res for d in r["launch_m"]] or [0.0])), 3),
+            "counters": round(sum(r["counters"] for r in res) / max(landed, 1), 3),
             "infighter_doing": {c: round(n / max(landed, 1), 3) for c, n in during.most_common()},
             "per_bout": per_bout}
 

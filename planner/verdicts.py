@@ -44,6 +44,22 @@ def wilson(k: int, n: int) -> list[float]:
     return [_r(k / n), _r(ci.low), _r(ci.high)]
 
 
+def side_bias_p(k: int, n: int) -> float:
+    """Two-sided exact binomial p of side A winning ``k`` of ``n`` decided bouts if the sides
+    were even (scipy); 1.0 with none decided."""
+    return _r(stats.binomtest(int(k), int(n), 0.5).pvalue, 4) if n else 1.0
+
+
+def fair_band_chance(n: int, low: float = 0.4, high: float = 0.6) -> float:
+    """The chance that a side of an even matchup wins a share in [low, high] of ``n`` decided
+    bouts: how often claim 5's band passes a fair game at that many bouts."""
+    if n == 0:
+        return 0.0
+    k = np.arange(n + 1)
+    inside = (k >= low * n - 1e-9) & (k <= high * n + 1e-9)
+    return _r(float(stats.binom.pmf(k[inside], n, 0.5).sum()), 4)
+
+
 def permutation_p(x: Sequence[float], y: Sequence[float], alternative: str, seed: int) -> float:
     """One-sided p of mean(x) - mean(y) being ``alternative`` ("greater"/"less") than chance
     (scipy's permutation test, seeded); 1.0 (no evidence) with fewer than two bouts a side."""
@@ -94,6 +110,9 @@ def aggregate(styles: Sequence[str], bouts: list[dict[str, Any]]) -> dict[str, A
         # Of the bouts a side wins (ties are no side's): the sides' evenness (claim 5).
         "a_outhits_decided": wilson(int((a_hits > b_hits).sum()), decided),
         "b_outhits_decided": wilson(int((b_hits > a_hits).sum()), decided),
+        "decided": decided,
+        # The evidence against even sides, beside the 40-60% band that claim 5 names.
+        "side_bias_p": side_bias_p(int((a_hits > b_hits).sum()), decided),
         # The first style out-hits in the bouts where it played performer A's / B's actions.
         "first_outhits_by_performer": {
             p: wilson(int(first_wins[first_perf == p].sum()), int((first_perf == p).sum()))
@@ -163,16 +182,27 @@ def claims(t: Mapping[str, Any], seed: int) -> dict[str, Any]:
         # bouts tied (same-style bouts of one performer's actions) no side could reach 40%.
         # The shares of all bouts and the performers' shares are reported beside.
         sides = {k: {w: m[w] for w in ("a_outhits_decided", "b_outhits_decided", "a_outhits",
-                                        "b_outhits", "ties", "first_outhits_by_performer",
+                                        "b_outhits", "ties", "decided", "side_bias_p",
+                                        "first_outhits_by_performer",
                                         "performer_a_outhits", "performer_b_outhits")
                      if w in m}
                  for k, m in same.items()}
+        # Read beside the band: at 40 bouts even sides miss 40-60% about one matchup in
+        # five, so the band alone cannot tell a biased game from the draws of a fair one.
+        # fair_pass_chance: how often perfectly even sides pass every matchup's band at
+        # these bouts; bias_shown: some matchup's side share is unlikely for even sides
+        # (exact binomial, Bonferroni over the matchups).
+        ps = {k: m.get("side_bias_p", 1.0) for k, m in same.items()}
         out["5_same_style_sides_even"] = {
             "matchups": sides,
+            "fair_pass_chance": _r(float(np.prod([fair_band_chance(int(m.get("decided", 0)))
+                                                  for m in same.values()])), 4),
+            "bias_shown": any(p < 0.05 / len(ps) for p in ps.values()),
             "holds": all(0.4 <= s[w][0] <= 0.6 for s in sides.values()
                          for w in ("a_outhits_decided", "b_outhits_decided")),
             "verdict": "in every same-style matchup each side out-hits in 40-60% of the bouts "
-                       "a side wins (ties apart)"}
+                       "a side wins (ties apart); bias_shown: a side's share unlikely for even "
+                       "sides (exact binomial, Bonferroni)"}
     return out
 
 

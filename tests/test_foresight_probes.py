@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from conftest import build_small_data
@@ -91,5 +92,30 @@ def test_step_in_counts_the_experiments_own_bouts_and_rejects_unknown_style_keys
         assert sum(got["infighter_doing"].values()) == pytest.approx(1.0, abs=0.01)
     assert got["per_bout"]["infighter"]["attack"] == pytest.approx(
         sum(r["attacks"][1] for r in own) / 4)
+    # launch distances read again from the bouts' own rows: each fighter's pose at its
+    # actions' starts, linear in between, against the reach of the limb the library names
+    from planner.bouts import group_bout, play
+
+    launched, outside, counters = [], 0, 0
+    for k in range(4):
+        spec, side = group_bout(f"step_in_{k:02d}", "outboxer", "infighter", k,
+                                params["experiments"])
+        bout = play(spec, curated, params["planner"])
+        t = bout.table()
+        mine, theirs = t[t["fighter"] == side], t[t["fighter"] != side]
+        kinds = load_library(curated).kinds[bout.performers["AB".index(side)]]
+        for r in mine[mine["hit_landed"].fillna(False).astype(bool)].itertuples():
+            ox = np.interp(r.start_t, theirs["start_t"], theirs["x"])
+            oz = np.interp(r.start_t, theirs["start_t"], theirs["z"])
+            d = float(np.hypot(r.x - ox, r.z - oz))
+            launched.append(d)
+            outside += d > params["planner"]["reach_m"][kinds[r.label].limb]
+            counters += bool(r.counter)
+    assert len(launched) == got["outboxer_hits"]
+    if launched:
+        n = len(launched)
+        assert abs(got["launched_outside_reach"] * n - outside) <= 1.01  # 30-Hz track
+        assert got["median_launch_distance_m"] == pytest.approx(np.median(launched), abs=0.03)
+        assert got["counters"] == round(counters / n, 3)
     with pytest.raises(SystemExit, match="outboxer.reach"):
         step_in(curated, params, bouts=1, overrides={"outboxer.reach": 1.0}, jobs=1)

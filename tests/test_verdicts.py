@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import pytest
 
-from planner.verdicts import aggregate, claims, horizon_curve, mean_ci, permutation_p, wilson
+from planner.verdicts import (
+    aggregate,
+    claims,
+    fair_band_chance,
+    horizon_curve,
+    mean_ci,
+    permutation_p,
+    side_bias_p,
+    wilson,
+)
 
 
 def test_wilson_interval_matches_the_textbook_formula():
@@ -69,6 +78,30 @@ def test_sides_are_judged_on_the_bouts_a_side_wins():
     assert tied["a_outhits"][0] == 0.375 and tied["ties"][0] == 0.25
     assert tied["a_outhits_decided"][0] == 0.5
     assert claims({"short_vs_short": tied}, 1)["5_same_style_sides_even"]["holds"]
+
+
+def test_a_fair_games_band_misses_are_told_from_a_bias():
+    from math import comb
+
+    # by hand: 4, 5 or 6 of 10 decided bouts; two-sided, 2 of 10 is as unlikely as 8 of 10
+    assert fair_band_chance(10) == pytest.approx((comb(10, 4) + comb(10, 5) + comb(10, 6))
+                                                 / 2 ** 10, abs=1e-4)
+    assert side_bias_p(2, 10) == pytest.approx(2 * sum(comb(10, k) for k in range(3)) / 2 ** 10,
+                                               abs=1e-4)
+
+    def matchup(a_wins, decided=40):  # side A wins a_wins of 40 bouts, B the rest, no ties
+        return aggregate(("short", "short"), [
+            _bout(k, (5, 3) if (k < a_wins) == (k % 2 == 0) else (3, 5)) for k in range(decided)])
+
+    near = matchup(15)  # 37.5%: out of the band, but well within what even sides draw
+    assert near["a_outhits_decided"][0] == 0.375 and near["decided"] == 40
+    got = claims({"short_vs_short": near}, 1)["5_same_style_sides_even"]
+    assert not got["holds"] and not got["bias_shown"]
+    assert got["fair_pass_chance"] == fair_band_chance(40)
+    far = claims({"short_vs_short": matchup(32), "long_vs_long": matchup(20)}, 1)
+    assert far["5_same_style_sides_even"]["bias_shown"]  # 80%: p < 0.05 / 2
+    assert far["5_same_style_sides_even"]["fair_pass_chance"] == pytest.approx(
+        fair_band_chance(40) ** 2, abs=1e-4)
 
 
 def test_shares_are_kept_per_performer_and_crossed_bouts_apart():
