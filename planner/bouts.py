@@ -454,7 +454,7 @@ def experiments_frame(report: dict[str, Any]) -> pd.DataFrame:
     for r in report["matchups"].values():
         row = {k: v for k, v in r.items()
                if k not in ("per_bout", "feet") and not k.endswith("_ci")}
-        for k in ("hits_per_bout", "defenses_per_bout", "mean_distance_m"):
+        for k in ("hits_per_bout", "defenses_per_bout", "attacks_per_bout", "mean_distance_m"):
             row[k] = r[k][0]
         row["first_outhits_ci"] = r["first_outhits"][1:]
         rows.append(row)

@@ -77,6 +77,7 @@ def aggregate(styles: Sequence[str], bouts: list[dict[str, Any]]) -> dict[str, A
     h = np.array([b["hits"] for b in bouts], dtype=float)
     d = np.array([b["defenses"] for b in bouts], dtype=float)
     c = np.array([b["counters"] for b in bouts], dtype=float)
+    a = np.array([b["attacks"] for b in bouts], dtype=float)
     after = np.array([b["hits_after_step"] for b in bouts], dtype=float)
     n = len(bouts)
     first_a = np.array([b["first_side"] == "A" for b in bouts])
@@ -102,6 +103,10 @@ def aggregate(styles: Sequence[str], bouts: list[dict[str, Any]]) -> dict[str, A
         "counters_ci": [mean_ci(c[:, k])[1:] for k in (0, 1)],
         "hits_per_bout": mean_ci(h.sum(axis=1)),
         "defenses_per_bout": mean_ci(d.sum(axis=1)),
+        "attacks_per_bout": mean_ci(a.sum(axis=1)),
+        # Defenses per strike thrown, both fighters: a pair that faces fewer strikes defends
+        # fewer times a bout (claim 3 counts a bout's) though it may answer as many of them.
+        "defenses_per_attack": _r(d.sum() / a.sum()) if a.sum() else 0.0,
         # Shares of bouts (Wilson): the first style out-hits, side A out-hits, side B does.
         "first_outhits": wilson(int(first_wins.sum()), n),
         "a_outhits": wilson(int((a_hits > b_hits).sum()), n),
@@ -164,6 +169,8 @@ def claims(t: Mapping[str, Any], seed: int) -> dict[str, Any]:
         out["3_long_pair_defends_more_hits_less"] = {
             "long_defenses": ll["defenses_per_bout"], "short_defenses": ss["defenses_per_bout"],
             "long_hits": ll["hits_per_bout"], "short_hits": ss["hits_per_bout"],
+            "long_defenses_per_attack": ll.get("defenses_per_attack"),
+            "short_defenses_per_attack": ss.get("defenses_per_attack"),
             "p_more_defenses": pd_, "p_fewer_hits": ph, "holds": pd_ < 0.05 and ph < 0.05,
             "verdict": "long vs long: more defenses and fewer hits per bout than short vs short "
                        "(one-sided permutation tests, p < 0.05)"}

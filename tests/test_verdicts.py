@@ -53,6 +53,9 @@ def test_claims_read_the_figures_they_name():
     assert got["1_short_pair_trades_the_most_hits"]["holds"]
     assert got["2_long_beats_short"]["holds"] and ls["first_outhits"][0] == 1.0
     assert got["3_long_pair_defends_more_hits_less"]["holds"]
+    # 7 and 2 defenses a bout against the 18 strikes both fighters throw in each
+    assert got["3_long_pair_defends_more_hits_less"]["long_defenses_per_attack"] == 0.389
+    assert ss["defenses_per_attack"] == 0.111 and ss["attacks_per_bout"][0] == 18
     # short vs short: A's 6 against B's 5 or 6, sides alternating: neither side 40-60%
     sides = got["5_same_style_sides_even"]["matchups"]["short_vs_short"]
     assert sides["a_outhits"][0] == 0.5 and sides["b_outhits"][0] == 0.0
