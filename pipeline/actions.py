@@ -16,7 +16,7 @@ import pandas as pd
 
 from pipeline.clustering import ActionClusterer, label_distribution, labels_of
 from pipeline.config import ClusterConfig, SegmentConfig, Taxon, as_section, as_taxonomy
-from pipeline.descriptors import descriptors, segment_geometry
+from pipeline.descriptors import EFFECTORS, descriptors, segment_geometry
 from pipeline.label_store import MAX_TIME_S, LabelStoreWarning
 from pipeline.segmentation import (
     BoundaryDetector,
@@ -204,8 +204,14 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
     table["limb"] = [(taxa[n].limb if n in taxa and taxa[n].limb else g) if c == "attack"
                      else None
                      for n, c, g in zip(names, table["category"], table["limb_guess"], strict=True)]
-    attack = table["category"] == "attack"
-    table["impact_t"] = np.where(attack, table["impact_guess_t"], np.nan)
-    table["impact_share"] = np.where(attack, table["impact_guess_share"], np.nan)
-    return table.drop(columns=["seed_label", "limb_guess", "impact_guess_t",
-                               "impact_guess_share"])
+    # An attack lands when the limb that strikes (the taxonomy's, else the guess) is
+    # furthest out, not whichever limb moved most.
+    per_limb = [c for c in table.columns if c.startswith(("impact_t_", "impact_share_"))]
+    rows_ = np.arange(len(table))
+    for out, prefix in (("impact_t", "impact_t_"), ("impact_share", "impact_share_")):
+        cols = [f"{prefix}{limb}" for limb in EFFECTORS]
+        pick = [cols.index(f"{prefix}{limb}") if limb in EFFECTORS else -1
+                for limb in table["limb"].fillna("")]
+        values = table[cols].to_numpy(np.float64)[rows_, np.maximum(pick, 0)]
+        table[out] = np.where(np.asarray(pick) >= 0, values, np.nan)
+    return table.drop(columns=["seed_label", "limb_guess", *per_limb])

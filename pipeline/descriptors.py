@@ -22,39 +22,71 @@ from pipeline.timebase import fps_from_times
 EFFECTORS = {"l_hand": "l_wrist", "r_hand": "r_wrist", "l_foot": "l_ankle", "r_foot": "r_ankle"}
 # A segment whose pelvis moves less than this (m) has no meaningful share of it done at impact.
 MIN_TRAVEL_M = 0.05
+# Statures a toe must rise in a segment for its foot to be the striking limb (the
+# segmenter's default ``segment.strikes.kick_height``).
+KICK_LIFT = 0.2
+
+
+def reach_signals(features: pd.DataFrame) -> dict[str, np.ndarray]:
+    """Per limb and frame, how far the end effector is out from the pelvis: a hand's
+    straight-line distance, a foot's along the ground (in the body frame). A standing leg is
+    as long from hip to ankle as a kicking one, so the foot's straight-line distance hardly
+    peaks at a kick's impact (0.85 m against 0.77 m standing in shared/data/real's kick);
+    along the ground it runs from about 0.2 m standing to 0.8 m at impact."""
+    out = {}
+    for limb, j in EFFECTORS.items():
+        if limb.endswith("foot"):
+            out[limb] = np.hypot(features[f"p_{j}_x"].to_numpy(np.float64)
+                                 - features["p_pelvis_x"].to_numpy(np.float64),
+                                 features[f"p_{j}_z"].to_numpy(np.float64)
+                                 - features["p_pelvis_z"].to_numpy(np.float64))
+        else:
+            out[limb] = features[f"extension_{j}"].to_numpy(np.float64)
+    return out
 
 
 def segment_geometry(features: pd.DataFrame, frames: pd.DataFrame,
                      segments: pd.DataFrame) -> pd.DataFrame:
     """dx, dz (metres, start-facing frame: x left, z forward), dyaw (degrees), duration_s,
-    and for every segment the end effector that reaches out most (``limb``), when
-    (``impact_t``, seconds from the take's start) and how far through the segment's ground
-    travel the pelvis is then (``impact_share``: its displacement at impact projected on the
-    whole, over the whole; NaN below ``MIN_TRAVEL_M``). A strike's lunge is mostly done by the
-    time it lands, so the planner places the striker there rather than at the time's share."""
+    and for every segment the end effector that reaches out most (``limb_guess``) and, for
+    each limb (``impact_t_<limb>``, ``impact_share_<limb>``), when it is furthest out
+    (seconds from the take's start) and how far through the segment's ground travel the
+    pelvis is then (its displacement at impact projected on the whole, over the whole; NaN
+    below ``MIN_TRAVEL_M``). The actions table keeps the impact of the limb that strikes:
+    the taxonomy's, else the guess. A strike's lunge is mostly done by the time it lands, so
+    the planner places the striker there rather than at the time's share."""
     heading = np.radians(features["heading_deg"].to_numpy(np.float64))
     px = frames["pelvis_x"].to_numpy(np.float64)
     pz = frames["pelvis_z"].to_numpy(np.float64)
     t = features["t"].to_numpy(np.float64)
-    reach = {limb: features[f"extension_{j}"].to_numpy(np.float64) for limb, j in EFFECTORS.items()}
+    reach = reach_signals(features)
+    signals = limb_signals(features)
+    lift = {limb: signals[f"{limb[0]}_foot_height"] for limb in reach if limb.endswith("foot")}
     a = segments["start_frame"].to_numpy()
     b = np.maximum(segments["end_frame"].to_numpy() - 1, a)
     lat, fwd = to_heading_frame(px[b] - px[a], pz[b] - pz[a], heading[a])
-    limbs, impacts, shares = [], [], []
+    limbs: list[str] = []
+    impacts: dict[str, list[float]] = {limb: [] for limb in reach}
+    shares: dict[str, list[float]] = {limb: [] for limb in reach}
     for s, e in zip(a, b + 1, strict=True):
-        gains = {limb: r[s:e].max() - r[s] for limb, r in reach.items()}
-        limb = max(gains, key=lambda k: gains[k])
-        limbs.append(limb)
-        i = s + int(np.argmax(reach[limb][s:e]))
-        impacts.append(float(t[i]))
+        # A foot strikes only if it leaves the ground as a kick does: a step or a lunge
+        # carries it out along the ground further than a punch moves the hand.
+        gains = {limb: r[s:e].max() - r[s] for limb, r in reach.items()
+                 if limb not in lift or lift[limb][s:e].max() >= KICK_LIFT}
+        limbs.append(max(gains, key=lambda k: gains[k]))
         wx, wz = px[e - 1] - px[s], pz[e - 1] - pz[s]
         travel = wx * wx + wz * wz
-        shares.append(float(((px[i] - px[s]) * wx + (pz[i] - pz[s]) * wz) / travel)
-                      if travel >= MIN_TRAVEL_M ** 2 else math.nan)
+        for limb, r in reach.items():
+            i = s + int(np.argmax(r[s:e]))
+            impacts[limb].append(float(t[i]))
+            shares[limb].append(float(((px[i] - px[s]) * wx + (pz[i] - pz[s]) * wz) / travel)
+                                if travel >= MIN_TRAVEL_M ** 2 else math.nan)
     return pd.DataFrame({
         "duration_s": segments["end_t"].to_numpy() - segments["start_t"].to_numpy(),
         "dx": lat, "dz": fwd, "dyaw": np.degrees(heading[b] - heading[a]),
-        "limb_guess": limbs, "impact_guess_t": impacts, "impact_guess_share": shares,
+        "limb_guess": limbs,
+        **{f"impact_t_{limb}": v for limb, v in impacts.items()},
+        **{f"impact_share_{limb}": v for limb, v in shares.items()},
     }, index=segments.index)
 
 

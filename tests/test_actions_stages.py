@@ -106,6 +106,47 @@ def test_actions_carry_what_the_planner_needs(built):
     assert len(share) > 10 and share.median() >= 0.7 and share.median() > timed.median() + 0.2
 
 
+def test_kicks_land_when_the_generator_lands_them(built):
+    """A kick's limb and impact against the generator's own: its repertoire lands a strike
+    at a set share of its duration. A standing leg is as long as a kicking one, so a foot's
+    reach is measured along the ground (pipeline.descriptors.reach_signals)."""
+    from pipeline.synth.repertoire import REPERTOIRE
+
+    acts = pd.read_parquet(built / "curated" / "actions.parquet")
+    truth = pd.concat(pd.read_parquet(p) for p in sorted((built / "raw").glob("*/truth.parquet")))
+    merged = acts.merge(truth, on=["take_id", "fighter", "start_frame", "end_frame"],
+                        suffixes=("", "_true"))
+    strikes = merged[merged["category_true"] == "attack"]
+    lands = strikes["start_t"] + strikes["label_true"].map(
+        {k: v.impact for k, v in REPERTOIRE.items()}) * strikes["duration_s"]
+    error = (strikes["impact_t"] - lands).abs()
+    right_limb = strikes["limb"] == strikes["label_true"].map(
+        {k: v.limb for k, v in REPERTOIRE.items()})
+    kicks = strikes["label_true"].str.endswith("kick")
+    assert kicks.sum() >= 5 and (~kicks).sum() >= 20
+    # with the foot's straight-line distance: a median 0.20 s off, a third the right foot
+    assert error[kicks].median() < 0.05 and (error[kicks] > 0.15).mean() < 0.2
+    assert right_limb[kicks].mean() >= 0.8
+    # The guess alone (what a label without a taxonomy limb gets), on the true strikes:
+    # with the straight-line distance it named the right foot for a third of the kicks.
+    from pipeline.descriptors import segment_geometry
+
+    guesses = []
+    for (take, fighter), true in truth[truth["category"] == "attack"].groupby(
+            ["take_id", "fighter"]):
+        feats = pd.read_parquet(built / "interim" / "features" / f"{take}.parquet")
+        frames = pd.read_parquet(built / "interim" / "frames" / f"{take}.parquet")
+        geo = segment_geometry(
+            feats[feats["fighter"] == fighter].sort_values("frame").reset_index(drop=True),
+            frames[frames["fighter"] == fighter].sort_values("frame").reset_index(drop=True),
+            true.reset_index(drop=True))
+        guesses += list(zip(true["label"], geo["limb_guess"], strict=True))
+    right = pd.Series([REPERTOIRE[label].limb == g for label, g in guesses])
+    kicked = pd.Series([label.endswith("kick") for label, _ in guesses])
+    assert kicked.sum() >= 10 and right[kicked].mean() >= 0.8
+    assert right[~kicked].mean() >= 0.8  # no lunge's foot taken for the punching hand
+
+
 def test_annotated_ranges_are_segments_with_their_labels(built):
     acts = pd.read_parquet(built / "curated" / "actions.parquet")
     seeds = pd.read_parquet(built / "labels" / "seed_labels.parquet")
@@ -138,6 +179,18 @@ def test_composed_real_takes_give_plausible_segments(real_dir, tmp_path):
          "--out", str(tmp_path / "curated"), "--params", p)
     acts = pd.read_parquet(tmp_path / "curated" / "actions.parquet")
     assert set(acts["take_id"]) == {"kick_punch", "boxing_pair"}
+    # The kicking actor's kicks (segments lifting the right toe above 0.4 m): the right
+    # foot strikes, and lands within 0.1 s of the toe's highest point.
+    feats = pd.read_parquet(tmp_path / "interim" / "features" / "kick_punch.parquet")
+    feats = feats[feats["fighter"] == "A"].set_index("frame")
+    kicked = 0
+    for a in acts[(acts["take_id"] == "kick_punch") & (acts["fighter"] == "A")].itertuples():
+        toe = feats.loc[a.start_frame:a.end_frame - 1, "p_r_toe_y"]
+        if toe.max() > 0.4:
+            kicked += 1
+            assert a.limb == "r_foot", a
+            assert abs(a.impact_t - feats.loc[toe.idxmax(), "t"]) <= 0.1, a
+    assert kicked >= 2
     assert (acts["duration_s"] >= 0.15 - 1e-9).all() and (acts["duration_s"] <= 5.0 + 1e-9).all()
     # Nothing labelled: every segment carries a suggestion from the synthetic repertoire,
     # marked as such, with the classifier's confidence, and the suggested classes as clusters.
