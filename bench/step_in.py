@@ -44,7 +44,7 @@ def _one(job: Job) -> dict[str, Any]:
     hit = mine[mine["hit_landed"].fillna(False).astype(bool)]
     landed = hit["start_t"].to_numpy()
     # Pelvis to pelvis when each hit was launched (the planned track), against the striking
-    # limb's reach: a hit launched from further out closed the rest with its own step in.
+    # limb's reach: from further out, the strike's own step in (and the opponent's) closed it.
     tr = bout.track
     at = np.interp(landed, tr[:, 0], np.hypot(tr[:, 4] - tr[:, 1], tr[:, 5] - tr[:, 2]))
     kinds = load_library(Path(curated)).kinds[bout.performers["AB".index(side)]]

@@ -376,7 +376,7 @@ def test_every_fade_is_measured_from_the_poses_either_side_of_its_junction(data)
     bout, steps, clips, sources = _clips_of_a(data, "fades", 8.0, 5)
     hard = stitch(steps, clips, sources, bout.seconds, 0.0).motion.frames  # as placed
     longer = covered = 0
-    for blend_s in (0.1, 0.4):  # 0.4 s: long enough that some fades cover a whole clip
+    for blend_s in (0.1, 0.4, 0.8):  # 0.8 s: long enough that some fades cover a clip
         soft = stitch(steps, clips, sources, bout.seconds, blend_s)
         n_blend = round(blend_s * soft.motion.fps)
         for f0, n in soft.fades:
