@@ -30,13 +30,13 @@ from pipeline.executor import map_jobs
 from planner.bouts import BoutSpec, _hits_after_step, group_bout, play
 from planner.library import load_library
 
-# (spec, tables, planner params, the outboxer's side)
-Job = tuple[BoutSpec, str, dict[str, Any], str]
+# (spec, tables, planner params, the outboxer's side, its strikes' reach per label)
+Job = tuple[BoutSpec, str, dict[str, Any], str, dict[str, float]]
 COUNTED = ("attack", "defense", "step_back", "step_forward")
 
 
 def _one(job: Job) -> dict[str, Any]:
-    spec, curated, cfg, side = job
+    spec, curated, cfg, side, reach_of = job
     bout = play(spec, Path(curated), cfg)
     table = bout.table()
     other = "B" if side == "A" else "A"
@@ -47,10 +47,7 @@ def _one(job: Job) -> dict[str, Any]:
     # limb's reach: from further out, the strike's own step in (and the opponent's) closed it.
     tr = bout.track
     at = np.interp(landed, tr[:, 0], np.hypot(tr[:, 4] - tr[:, 1], tr[:, 5] - tr[:, 2]))
-    kinds = load_library(Path(curated)).kinds[bout.performers["AB".index(side)]]
-    # the limb's reach as the game takes it (planner.game: the label's limb in the library)
-    reach = np.array([cfg["reach_m"].get(kinds[str(label)].limb or "", 0.0)
-                      for label in hit["label"]])
+    reach = np.array([reach_of[str(label)] for label in hit["label"]])
     starts, ends = theirs["start_t"].to_numpy(), theirs["end_t"].to_numpy()
     cats = theirs["category"].to_numpy()
     during = Counter()
@@ -81,10 +78,16 @@ def step_in(curated: Path, params: dict[str, Any], bouts: int,
     for key, value in (overrides or {}).items():  # style keys: styles.<style>.<key>
         override(cfg, f"styles.{key}", value, shown=key)
     ex = params["experiments"]
+    # Each strike's reach as the game takes it (planner.game: its label's limb in the
+    # library), per performer; read here once, not in every bout's job.
+    kinds = load_library(Path(curated)).kinds
+    reach = {perf: {label: float(cfg["reach_m"].get(k.limb or "", 0.0))
+                    for label, k in ks.items()} for perf, ks in kinds.items()}
     jobs_list: list[Job] = []
     for k in range(bouts):
         spec, side = group_bout(f"step_in_{k:02d}", "outboxer", "infighter", k, ex)
-        jobs_list.append((spec, str(Path(curated).resolve()), cfg, side))
+        jobs_list.append((spec, str(Path(curated).resolve()), cfg, side,
+                          reach[spec.performers["AB".index(side)]]))
     res = map_jobs(_one, jobs_list, jobs=jobs, names=[j[0].bout_id for j in jobs_list])
     hits = np.array([r["hits"] for r in res], dtype=float)
     landed = int(hits[:, 0].sum())

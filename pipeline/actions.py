@@ -206,12 +206,9 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
                      for n, c, g in zip(names, table["category"], table["limb_guess"], strict=True)]
     # An attack lands when the limb that strikes (the taxonomy's, else the guess) is
     # furthest out, not whichever limb moved most.
-    per_limb = [c for c in table.columns if c.startswith(("impact_t_", "impact_share_"))]
-    rows_ = np.arange(len(table))
-    for out, prefix in (("impact_t", "impact_t_"), ("impact_share", "impact_share_")):
-        cols = [f"{prefix}{limb}" for limb in EFFECTORS]
-        pick = [cols.index(f"{prefix}{limb}") if limb in EFFECTORS else -1
-                for limb in table["limb"].fillna("")]
-        values = table[cols].to_numpy(np.float64)[rows_, np.maximum(pick, 0)]
-        table[out] = np.where(np.asarray(pick) >= 0, values, np.nan)
+    for out in ("impact_t", "impact_share"):
+        by_limb = {limb: table[f"{out}_{limb}"].to_numpy(np.float64) for limb in EFFECTORS}
+        table[out] = [by_limb[limb][k] if limb in by_limb else np.nan
+                      for k, limb in enumerate(table["limb"])]
+    per_limb = [f"{out}_{limb}" for out in ("impact_t", "impact_share") for limb in EFFECTORS]
     return table.drop(columns=["seed_label", "limb_guess", *per_limb])

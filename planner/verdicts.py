@@ -169,8 +169,8 @@ def claims(t: Mapping[str, Any], seed: int) -> dict[str, Any]:
         out["3_long_pair_defends_more_hits_less"] = {
             "long_defenses": ll["defenses_per_bout"], "short_defenses": ss["defenses_per_bout"],
             "long_hits": ll["hits_per_bout"], "short_hits": ss["hits_per_bout"],
-            "long_defenses_per_attack": ll.get("defenses_per_attack"),
-            "short_defenses_per_attack": ss.get("defenses_per_attack"),
+            "long_defenses_per_attack": ll["defenses_per_attack"],
+            "short_defenses_per_attack": ss["defenses_per_attack"],
             "p_more_defenses": pd_, "p_fewer_hits": ph, "holds": pd_ < 0.05 and ph < 0.05,
             "verdict": "long vs long: more defenses and fewer hits per bout than short vs short "
                        "(one-sided permutation tests, p < 0.05)"}
@@ -199,10 +199,10 @@ def claims(t: Mapping[str, Any], seed: int) -> dict[str, Any]:
         # fair_pass_chance: how often perfectly even sides pass every matchup's band at
         # these bouts; bias_shown: some matchup's side share is unlikely for even sides
         # (exact binomial, Bonferroni over the matchups).
-        ps = {k: m.get("side_bias_p", 1.0) for k, m in same.items()}
+        ps = {k: m["side_bias_p"] for k, m in same.items()}
         out["5_same_style_sides_even"] = {
             "matchups": sides,
-            "fair_pass_chance": _r(float(np.prod([fair_band_chance(int(m.get("decided", 0)))
+            "fair_pass_chance": _r(float(np.prod([fair_band_chance(m["decided"])
                                                   for m in same.values()])), 4),
             "bias_shown": any(p < 0.05 / len(ps) for p in ps.values()),
             "holds": all(0.4 <= s[w][0] <= 0.6 for s in sides.values()

@@ -75,9 +75,19 @@ def test_quality_against_the_truth(built):
     assert three["label_accuracy"] > m["seeds_1_per_class"]["label_accuracy"]
 
 
+def _truth(built: Path) -> pd.DataFrame:
+    return pd.concat(pd.read_parquet(p) for p in sorted((built / "raw").glob("*/truth.parquet")))
+
+
+def _with_truth(acts: pd.DataFrame, truth: pd.DataFrame) -> pd.DataFrame:
+    """The actions whose boundaries are a true segment's, with its ``label_true`` and the rest."""
+    return acts.merge(truth, on=["take_id", "fighter", "start_frame", "end_frame"],
+                      suffixes=("", "_true"))
+
+
 def test_actions_carry_what_the_planner_needs(built):
     acts = pd.read_parquet(built / "curated" / "actions.parquet")
-    truth = pd.concat(pd.read_parquet(p) for p in sorted((built / "raw").glob("*/truth.parquet")))
+    truth = _truth(built)
     assert set(acts["category"]) <= {"attack", "defense", "transition", "reaction", "idle"}
     assert set(acts["label_source"]) == {"human", "propagated"}
     assert ((acts["confidence"] >= 0) & (acts["confidence"] <= 1)).all()
@@ -88,8 +98,7 @@ def test_actions_carry_what_the_planner_needs(built):
     assert inside.all()
     assert acts[acts["category"] != "attack"]["impact_t"].isna().all()
     # Geometry agrees with what the generator did: forward steps go forward, and so on.
-    merged = acts.merge(truth, on=["take_id", "fighter", "start_frame", "end_frame"],
-                        suffixes=("", "_true"))
+    merged = _with_truth(acts, truth)
     fwd = merged[merged["label_true"] == "step_forward"]["dz"]
     back = merged[merged["label_true"] == "step_backward"]["dz"]
     left = merged[merged["label_true"] == "step_left"]["dx"]
@@ -113,9 +122,8 @@ def test_kicks_land_when_the_generator_lands_them(built):
     from pipeline.synth.repertoire import REPERTOIRE
 
     acts = pd.read_parquet(built / "curated" / "actions.parquet")
-    truth = pd.concat(pd.read_parquet(p) for p in sorted((built / "raw").glob("*/truth.parquet")))
-    merged = acts.merge(truth, on=["take_id", "fighter", "start_frame", "end_frame"],
-                        suffixes=("", "_true"))
+    truth = _truth(built)
+    merged = _with_truth(acts, truth)
     strikes = merged[merged["category_true"] == "attack"]
     lands = strikes["start_t"] + strikes["label_true"].map(
         {k: v.impact for k, v in REPERTOIRE.items()}) * strikes["duration_s"]
