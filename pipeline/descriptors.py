@@ -28,56 +28,88 @@ KICK_LIFT = 0.2
 
 
 def reach_signals(features: pd.DataFrame) -> dict[str, np.ndarray]:
-    """Per limb and frame, how far the end effector is out from the pelvis: a hand's
-    straight-line distance, a foot's along the ground (in the body frame). A standing leg is
-    as long from hip to ankle as a kicking one, so the foot's straight-line distance hardly
-    peaks at a kick's impact (0.85 m against 0.77 m standing in shared/data/real's kick);
-    along the ground it runs from about 0.2 m standing to 0.8 m at impact."""
+    """Per hand and frame, how far the wrist is out from the pelvis in a straight line."""
+    return {limb: features[f"extension_{j}"].to_numpy(np.float64)
+            for limb, j in EFFECTORS.items() if limb.endswith("hand")}
+
+
+def stroke_stop(speed: np.ndarray) -> int | None:
+    """Where a strike's limb stops between its stroke out and its stroke back, which is
+    where it lands: the frame of ``speed`` (over one segment, ``stop_speeds``) with the
+    deepest valley, the lesser of the fastest speeds before and after it less its own. None
+    when the speed never dips between two faster frames (a segment that cuts the stroke).
+
+    The furthest-out frame misses that for strikes that travel on an arc or low: a hook's hand
+    is furthest from the pelvis in mid-swing, a body shot's in guard (on the default tables
+    52% of body shots and 27-33% of hooks were off by more than 0.15 s that way)."""
+    before = np.maximum.accumulate(speed)
+    after = np.maximum.accumulate(speed[::-1])[::-1]
+    depth = np.minimum(before, after) - speed
+    i = int(np.argmax(depth))
+    return i if depth[i] > 0 else None
+
+
+def stop_speeds(features: pd.DataFrame) -> dict[str, np.ndarray]:
+    """Per hand and frame, the lesser of the wrist's world speed and its speed relative to
+    the pelvis: a fist that meets a target stops in the world, one that meets none stops
+    against the body at full extension, however the fighter moves (in shared/data/real's
+    Boxing_Toes the world speed alone keeps a jab's snap-back at 3 m/s, 0.16 s past full
+    extension)."""
+    pelvis = features[[f"v_pelvis_{a}" for a in "xyz"]].to_numpy(np.float64)
     out = {}
     for limb, j in EFFECTORS.items():
-        if limb.endswith("foot"):
-            out[limb] = np.hypot(features[f"p_{j}_x"].to_numpy(np.float64)
-                                 - features["p_pelvis_x"].to_numpy(np.float64),
-                                 features[f"p_{j}_z"].to_numpy(np.float64)
-                                 - features["p_pelvis_z"].to_numpy(np.float64))
-        else:
-            out[limb] = features[f"extension_{j}"].to_numpy(np.float64)
+        if limb.endswith("hand"):
+            rel = np.linalg.norm(features[[f"v_{j}_{a}" for a in "xyz"]].to_numpy(np.float64)
+                                 - pelvis, axis=1)
+            out[limb] = np.minimum(features[f"speed_{j}"].to_numpy(np.float64), rel)
     return out
 
 
 def segment_geometry(features: pd.DataFrame, frames: pd.DataFrame,
                      segments: pd.DataFrame) -> pd.DataFrame:
     """dx, dz (metres, start-facing frame: x left, z forward), dyaw (degrees), duration_s,
-    and for every segment the end effector that reaches out most (``limb_guess``) and, for
-    each limb (``impact_t_<limb>``, ``impact_share_<limb>``), when it is furthest out
-    (seconds from the take's start) and how far through the segment's ground travel the
-    pelvis is then (its displacement at impact projected on the whole, over the whole; NaN
-    below ``MIN_TRAVEL_M``). The actions table keeps the impact of the limb that strikes:
-    the taxonomy's, else the guess. A strike's lunge is mostly done by the time it lands, so
-    the planner places the striker there rather than at the time's share."""
+    and for every segment the striking limb's guess (``limb_guess``: the foot whose toe
+    rises highest if one rises ``KICK_LIFT``, else the hand whose outward speed peaks
+    highest) and, for
+    each limb (``impact_t_<limb>``, ``impact_share_<limb>``), when it lands (seconds from
+    the take's start: a hand where its stroke stops, ``stroke_stop``, else where it is
+    furthest out; a foot where its toe is highest) and how far through the
+    segment's ground travel the pelvis is then (its displacement at impact projected on the
+    whole, over the whole; NaN below ``MIN_TRAVEL_M``). The actions table keeps the impact
+    of the limb that strikes: the taxonomy's, else the guess. A strike's lunge is mostly
+    done by the time it lands, so the planner places the striker there rather than at the
+    time's share."""
     heading = np.radians(features["heading_deg"].to_numpy(np.float64))
     px = frames["pelvis_x"].to_numpy(np.float64)
     pz = frames["pelvis_z"].to_numpy(np.float64)
     t = features["t"].to_numpy(np.float64)
     reach = reach_signals(features)
+    speed = stop_speeds(features)
     signals = limb_signals(features)
-    lift = {limb: signals[f"{limb[0]}_foot_height"] for limb in reach if limb.endswith("foot")}
+    lift = {limb: signals[f"{limb[0]}_foot_height"] for limb in EFFECTORS if limb.endswith("foot")}
+    out_speed = {limb: signals[f"{limb[0]}_hand_speed"] for limb in reach}
     a = segments["start_frame"].to_numpy()
     b = np.maximum(segments["end_frame"].to_numpy() - 1, a)
     lat, fwd = to_heading_frame(px[b] - px[a], pz[b] - pz[a], heading[a])
     limbs: list[str] = []
-    impacts: dict[str, list[float]] = {limb: [] for limb in reach}
-    shares: dict[str, list[float]] = {limb: [] for limb in reach}
+    impacts: dict[str, list[float]] = {limb: [] for limb in EFFECTORS}
+    shares: dict[str, list[float]] = {limb: [] for limb in EFFECTORS}
     for s, e in zip(a, b + 1, strict=True):
-        # A foot strikes only if it leaves the ground as a kick does: a step or a lunge
-        # carries it out along the ground further than a punch moves the hand.
-        gains = {limb: r[s:e].max() - r[s] for limb, r in reach.items()
-                 if limb not in lift or lift[limb][s:e].max() >= KICK_LIFT}
-        limbs.append(max(gains, key=lambda k: gains[k]))
+        # Only a kick lifts a toe this high; else the hand that shoots out fastest. (A foot's
+        # reach along the ground named a hand for 4 of 17 kicks on seed 607477; the hand's
+        # gain in reach named the left for 46 of 130 body shots, which strike low.)
+        lifted = {limb: h[s:e].max() for limb, h in lift.items() if h[s:e].max() >= KICK_LIFT}
+        shot = {limb: v[s:e].max() for limb, v in out_speed.items()}
+        limbs.append(max(lifted, key=lambda k: lifted[k]) if lifted
+                     else max(shot, key=lambda k: shot[k]))
         wx, wz = px[e - 1] - px[s], pz[e - 1] - pz[s]
         travel = wx * wx + wz * wz
-        for limb, r in reach.items():
-            i = s + int(np.argmax(r[s:e]))
+        for limb in EFFECTORS:
+            if limb in lift:  # a kick lands at the toe's highest, as the segmenter has it
+                i = s + int(np.argmax(lift[limb][s:e]))
+            else:
+                stop = stroke_stop(speed[limb][s:e])
+                i = s + (int(np.argmax(reach[limb][s:e])) if stop is None else stop)
             impacts[limb].append(float(t[i]))
             shares[limb].append(float(((px[i] - px[s]) * wx + (pz[i] - pz[s]) * wz) / travel)
                                 if travel >= MIN_TRAVEL_M ** 2 else math.nan)

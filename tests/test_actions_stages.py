@@ -18,6 +18,7 @@ from pipeline.cli import app
 from pipeline.compose import compose
 from pipeline.ingest import ingest
 from pipeline.schemas import ACTIONS_SCHEMA, SEGMENTS_SCHEMA
+from pipeline.segmentation import limb_signals
 from pipeline.synth.generate import generate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -115,10 +116,10 @@ def test_actions_carry_what_the_planner_needs(built):
     assert len(share) > 10 and share.median() >= 0.7 and share.median() > timed.median() + 0.2
 
 
-def test_kicks_land_when_the_generator_lands_them(built):
-    """A kick's limb and impact against the generator's own: its repertoire lands a strike
-    at a set share of its duration. A standing leg is as long as a kicking one, so a foot's
-    reach is measured along the ground (pipeline.descriptors.reach_signals)."""
+def test_strikes_land_when_the_generator_lands_them(built):
+    """A strike's limb and impact against the generator's own: its repertoire lands a strike
+    at a set share of its duration. A kick lands at the toe's highest, a punch where the
+    hand's stroke stops (pipeline.descriptors.stroke_stop)."""
     from pipeline.synth.repertoire import REPERTOIRE
 
     acts = pd.read_parquet(built / "curated" / "actions.parquet")
@@ -133,8 +134,10 @@ def test_kicks_land_when_the_generator_lands_them(built):
     kicks = strikes["label_true"].str.endswith("kick")
     assert kicks.sum() >= 5 and (~kicks).sum() >= 20
     # with the foot's straight-line distance: a median 0.20 s off, a third the right foot
-    assert error[kicks].median() < 0.05 and (error[kicks] > 0.15).mean() < 0.2
+    assert error[kicks].median() < 0.05 and (error[kicks] > 0.15).mean() < 0.1
     assert right_limb[kicks].mean() >= 0.8
+    # with the hand furthest from the pelvis: hooks and body shots a quarter to a half off
+    assert error[~kicks].median() < 0.03 and (error[~kicks] > 0.15).mean() < 0.03
     # The guess alone (what a label without a taxonomy limb gets), on the true strikes:
     # with the straight-line distance it named the right foot for a third of the kicks.
     from pipeline.descriptors import segment_geometry
@@ -151,8 +154,10 @@ def test_kicks_land_when_the_generator_lands_them(built):
         guesses += list(zip(true["label"], geo["limb_guess"], strict=True))
     right = pd.Series([REPERTOIRE[label].limb == g for label, g in guesses])
     kicked = pd.Series([label.endswith("kick") for label, _ in guesses])
-    assert kicked.sum() >= 10 and right[kicked].mean() >= 0.8
-    assert right[~kicked].mean() >= 0.8  # no lunge's foot taken for the punching hand
+    assert kicked.sum() >= 10 and right[kicked].mean() >= 0.95
+    # No lunge's foot taken for the punching hand, nor the guarding hand for a body shot's
+    # (the hand's gain in reach named the left for a third of them).
+    assert right[~kicked].mean() >= 0.97
 
 
 def test_annotated_ranges_are_segments_with_their_labels(built):
@@ -188,17 +193,38 @@ def test_composed_real_takes_give_plausible_segments(real_dir, tmp_path):
     acts = pd.read_parquet(tmp_path / "curated" / "actions.parquet")
     assert set(acts["take_id"]) == {"kick_punch", "boxing_pair"}
     # The kicking actor's kicks (segments lifting the right toe above 0.4 m): the right
-    # foot strikes, and lands within 0.1 s of the toe's highest point.
+    # foot strikes, and lands within 0.1 s of the foot's furthest reach from the pelvis
+    # along the ground (the impact is the toe's highest; timed by the limb that reached out
+    # most, these kicks landed 0.40 s off).
     feats = pd.read_parquet(tmp_path / "interim" / "features" / "kick_punch.parquet")
     feats = feats[feats["fighter"] == "A"].set_index("frame")
+    out = np.hypot(feats["p_r_ankle_x"] - feats["p_pelvis_x"],
+                   feats["p_r_ankle_z"] - feats["p_pelvis_z"])
     kicked = 0
     for a in acts[(acts["take_id"] == "kick_punch") & (acts["fighter"] == "A")].itertuples():
-        toe = feats.loc[a.start_frame:a.end_frame - 1, "p_r_toe_y"]
-        if toe.max() > 0.4:
+        if feats.loc[a.start_frame:a.end_frame - 1, "p_r_toe_y"].max() > 0.4:
             kicked += 1
             assert a.limb == "r_foot", a
-            assert abs(a.impact_t - feats.loc[toe.idxmax(), "t"]) <= 0.1, a
+            furthest = out.loc[a.start_frame:a.end_frame - 1].idxmax()
+            assert abs(a.impact_t - feats.loc[furthest, "t"]) <= 0.1, a
     assert kicked >= 2
+    # Every punch that straightens the arm (shoulder to wrist 0.9 of its length) lands
+    # within two 30-fps frames of its straightest moment, where that is inside the segment
+    # (an arm already out at the start is the previous strike's). With the hand furthest from
+    # the pelvis a Boxing_Toes hook landed 0.40 s early.
+    straight = 0
+    for take, fighter in (("kick_punch", "B"), ("boxing_pair", "A")):
+        feats = pd.read_parquet(tmp_path / "interim" / "features" / f"{take}.parquet")
+        feats = feats[feats["fighter"] == fighter].sort_values("frame").reset_index(drop=True)
+        signals, f0 = limb_signals(feats), int(feats["frame"].iloc[0])
+        for a in acts[(acts["take_id"] == take) & (acts["fighter"] == fighter)
+                      & acts["limb"].isin(["l_hand", "r_hand"])].itertuples():
+            reach = signals[f"{a.limb[0]}_hand_reach"][a.start_frame - f0:a.end_frame - f0]
+            top = int(np.argmax(reach))
+            if reach[top] >= 0.9 and 0 < top < len(reach) - 1:
+                straight += 1
+                assert abs(a.impact_t - feats["t"].iloc[a.start_frame - f0 + top]) <= 0.07, a
+    assert straight >= 10
     assert (acts["duration_s"] >= 0.15 - 1e-9).all() and (acts["duration_s"] <= 5.0 + 1e-9).all()
     # Nothing labelled: every segment carries a suggestion from the synthetic repertoire,
     # marked as such, with the classifier's confidence, and the suggested classes as clusters.

@@ -188,6 +188,26 @@ def test_physically_plausible(long_take):
     assert between.min() > 0.25  # torsos never interpenetrate
 
 
+def test_every_kick_lifts_its_foot(tmp_path):
+    """A kick thrown on the frame the last one ended once left its foot on the floor: seed
+    607477's third and fourth takes throw one after a front kick and one after a roundhouse."""
+    generate(_cfg(seed=607477, takes=4, seconds=16, fps=90), tmp_path / "raw", tmp_path / "labels")
+    after_a_kick = 0
+    for folder in sorted((tmp_path / "raw").glob("synth_*")):
+        truth = pd.read_parquet(folder / "truth.parquet")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            fighters = load_fighters(load_take(folder))
+        kicks = truth[truth["label"].str.endswith("kick")]
+        ends = set(zip(kicks["fighter"], kicks["end_frame"], strict=True))
+        for k in kicks.itertuples():
+            ankle = fighters[k.fighter].positions[k.start_frame:k.end_frame, CANONICAL_JOINTS.index(
+                f"{REPERTOIRE[k.label].limb[0]}_ankle")]
+            assert ankle[:, 1].max() - ankle[:, 1].min() > 0.3, k  # metres
+            after_a_kick += (k.fighter, k.start_frame) in ends
+    assert after_a_kick >= 2
+
+
 def test_landed_punches_touch_and_avoided_ones_do_not(long_take):
     truth = long_take["truth"].set_index(["fighter", "segment_id"])
     body = [CANONICAL_JOINTS.index(j) for j in ("head", "chest", "spine", "pelvis")]

@@ -268,18 +268,18 @@ def feet(segs: list[Segment], body: Body, fps: float, cfg: dict,
     in_kick: dict[str, tuple[int, int, Segment] | None] = {"l": None, "r": None}
     for i in range(n):
         for k in "lr":
+            # A kick ends before the next starts: a kick thrown on the frame the last one
+            # ends was skipped once (its foot stayed planted under a kick's label).
+            if in_kick[k] is not None and i >= in_kick[k][1]:
+                in_kick[k] = None
+                planted[k] = pos[k][i - 1].copy()
+                planted[k][1] = ankle_y
+                planted_yaw[k] = fyaw[k][i - 1]
             if in_kick[k] is None and i in kick_at[k]:
                 in_kick[k] = kick_at[k][i]
                 if swing[k] is not None and i > 0:  # a kick out of a step starts where the foot is
                     planted[k] = pos[k][i - 1].copy()
                 swing[k] = None
-            if in_kick[k] is not None:
-                a, b, seg = in_kick[k]
-                if i >= b:
-                    in_kick[k] = None
-                    planted[k] = pos[k][i - 1].copy()
-                    planted[k][1] = ankle_y
-                    planted_yaw[k] = fyaw[k][i - 1]
         moving = [k for k in "lr" if swing[k] is not None or in_kick[k] is not None]
         if not moving:
             # Rounded to a nanometre: the two feet often drift equally (a straight step), and
