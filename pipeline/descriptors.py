@@ -70,10 +70,9 @@ def segment_geometry(features: pd.DataFrame, frames: pd.DataFrame,
     """dx, dz (metres, start-facing frame: x left, z forward), dyaw (degrees), duration_s,
     and for every segment the striking limb's guess (``limb_guess``: the foot whose toe
     rises highest if one rises ``KICK_LIFT``, else the hand whose outward speed peaks
-    highest) and, for
-    each limb (``impact_t_<limb>``, ``impact_share_<limb>``), when it lands (seconds from
-    the take's start: a hand where its stroke stops, ``stroke_stop``, else where it is
-    furthest out; a foot where its toe is highest) and how far through the
+    highest) and, for each limb (``impact_t_<limb>``, ``impact_share_<limb>``), when it
+    lands (seconds from the take's start: a hand where its stroke stops, ``stroke_stop``,
+    else where it is furthest out; a foot where its toe is highest) and how far through the
     segment's ground travel the pelvis is then (its displacement at impact projected on the
     whole, over the whole; NaN below ``MIN_TRAVEL_M``). The actions table keeps the impact
     of the limb that strikes: the taxonomy's, else the guess. A strike's lunge is mostly
