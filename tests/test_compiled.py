@@ -284,16 +284,23 @@ def test_b_first_at_ties_is_the_same_bouts_in_both_engines(lib):
 
 def test_a_strike_landing_after_the_bell_counts_for_nothing(lib):
     """The last decision resolves the strikes up to the next one, past the bell too: those
-    are not hits, defenses or cuts of the bout (every hit of its table finds its victim's
-    reaction inside the bout)."""
+    are not hits, defenses or cuts of the bout (every hit of its table lands before the
+    bell, on a victim reacting then: a reaction it starts, or one an earlier hit started,
+    since a hit does not restart a reaction)."""
     styles = (style(CFG, "long"), style(CFG, "short"))
     past_the_bell = 0
     for seconds in np.arange(2.0, 6.01, 0.25):
         bout = run_bout(lib, styles, RULES, float(seconds), 3, start_distance=0.9)
         t, s = bout.table(), bout.summary
         for r in t[t.hit_landed == True].itertuples():  # noqa: E712
+            # the clip proper starts after the frames bridging it to the action before
+            before = t[(t.fighter == r.fighter) & (t.start_t < r.start_t)].sort_values("start_t")
+            bridge = lib.successors[r.fighter].get(before.label.iloc[-1], {}).get(r.label, 0.0) \
+                if len(before) else 0.0
+            lands = r.start_t + bridge + lib.kinds[r.fighter][r.label].impact_s
+            assert lands < seconds, r
             assert len(t[(t.fighter != r.fighter) & (t.category == "reaction")
-                         & (t.start_t >= r.start_t) & (t.start_t < seconds)]), r
+                         & (t.start_t <= lands + 1e-9) & (t.end_t > lands)]), r
         resolved = sum(b.hits + b.defenses for b in (bout.final.a, bout.final.b))
         counted = sum(s["hits"].values()) + sum(s["defenses"].values())
         assert counted <= resolved
