@@ -204,8 +204,8 @@ def build_actions(features: dict[str, pd.DataFrame], frames: dict[str, pd.DataFr
     table["limb"] = [(taxa[n].limb if n in taxa and taxa[n].limb else g) if c == "attack"
                      else None
                      for n, c, g in zip(names, table["category"], table["limb_guess"], strict=True)]
-    # An attack lands when the limb that strikes (the taxonomy's, else the guess) is
-    # furthest out, not whichever limb moved most.
+    # An attack lands when the limb that strikes (the taxonomy's, else the guess) does
+    # (descriptors.segment_geometry), not when whichever limb moved most does.
     for out in ("impact_t", "impact_share"):
         by_limb = {limb: table[f"{out}_{limb}"].to_numpy(np.float64) for limb in EFFECTORS}
         table[out] = [by_limb[limb][k] if limb in by_limb else np.nan
